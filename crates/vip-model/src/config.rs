@@ -1,0 +1,639 @@
+//! Configuration of the satellite, the isolation platform, its struts, the CMG
+//! cluster, the controller rates and the sensors, and its validation.
+//!
+//! Fixed-size and heap-free: a platform has [`MIN_STRUTS`] to [`MAX_STRUTS`] struts and
+//! exactly [`NUM_CMGS`] CMGs. SI units throughout (m, kg, s, N, rad). Frames:
+//! bus frame `d` (origin at the bus centre of mass), up frame `u` (origin at the up
+//! platform system's centre of mass, parallel to `d` at the reference pose).
+//!
+//! The host reads TOML into these types (`fsw-sim`'s config reader); [`VipConfig::validate`]
+//! holds every physical check, so an onboard build that fills the struct by other means
+//! gets the same guarantees. A [`ConfigError`] names the key, the value and the reason.
+
+use core::fmt;
+
+use heapless::Vec;
+use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
+
+use crate::consts::{MAX_STRUTS, MIN_STRUTS, NUM_CMGS};
+
+/// Mass and inertia of a rigid body about its centre of mass, in its body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidBodyConfig {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Inertia tensor about the centre of mass, body frame, kg m^2.
+    pub inertia_kg_m2: Matrix3<f64>,
+}
+
+/// The up platform system: up platform plus CMG cluster, taken rigid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpPlatformConfig {
+    /// Mass properties in the up frame.
+    pub body: RigidBodyConfig,
+    /// Its centre of mass in the bus frame at the reference pose, m.
+    pub position_bus_m: Vector3<f64>,
+}
+
+/// Parameters of one strut (shared defaults, overridable per strut).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrutParams {
+    /// Axial stiffness `k`, N/m.
+    pub stiffness_n_m: f64,
+    /// Axial viscous damping `c`, N s/m.
+    pub damping_n_s_m: f64,
+    /// Two-piece model: mass of the part on the spherical (up) joint, kg.
+    pub upper_mass_kg: f64,
+    /// Two-piece model: mass of the part on the universal (down) joint, kg.
+    pub lower_mass_kg: f64,
+    /// Two-piece model: spherical joint to upper part's centre of mass (`e_2`), m.
+    pub upper_length_m: f64,
+    /// Two-piece model: universal joint to lower part's centre of mass (`e_1`), m.
+    pub lower_length_m: f64,
+    /// Viscous friction of the spherical joint `c_s`, N m s/rad.
+    pub spherical_joint_friction_nms: f64,
+    /// Viscous friction of the universal joint `c_u`, N m s/rad.
+    pub universal_joint_friction_nms: f64,
+    /// Stroke about the natural length before the end stops, m (`+/-`).
+    pub stroke_limit_m: f64,
+    /// Saturation of the strut actuator force, N (`+/-`).
+    pub actuator_force_limit_n: f64,
+    /// Contact stiffness of the end stops, N/m.
+    pub end_stop_stiffness_n_m: f64,
+    /// Contact damping of the end stops, N s/m.
+    pub end_stop_damping_n_s_m: f64,
+}
+
+impl StrutParams {
+    /// Defaults for the optional keys, derived from the required ones: the actuator
+    /// saturates at the force of a full stroke; the end stop is a hundred times
+    /// stiffer than the strut (a hard stop whose contact frequency, about 10x the
+    /// axial mode, an RK4 step of 0.5 ms still resolves) with the same damping ratio.
+    pub fn with_derived_defaults(mut self) -> Self {
+        if self.actuator_force_limit_n == 0.0 {
+            self.actuator_force_limit_n = self.stiffness_n_m * self.stroke_limit_m;
+        }
+        if self.end_stop_stiffness_n_m == 0.0 {
+            self.end_stop_stiffness_n_m = 100.0 * self.stiffness_n_m;
+        }
+        if self.end_stop_damping_n_s_m == 0.0 {
+            self.end_stop_damping_n_s_m = 10.0 * self.damping_n_s_m;
+        }
+        self
+    }
+}
+
+/// One strut: from its down joint `q` (bus frame) to its up joint `p` (up frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrutConfig {
+    /// Identifier, 1-based; ids run 1..=n without gaps.
+    pub id: u8,
+    /// Universal (down) joint, bus frame, from the bus centre of mass, m.
+    pub q_bus_m: Vector3<f64>,
+    /// Spherical (up) joint, up frame, from the up platform's centre of mass, m.
+    pub p_up_m: Vector3<f64>,
+    /// Mechanical parameters.
+    pub params: StrutParams,
+}
+
+/// One single-gimbal CMG.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CmgConfig {
+    /// Identifier, 1-based.
+    pub id: u8,
+    /// Position in the up frame, m.
+    pub position_up_m: Vector3<f64>,
+    /// Gimbal axis `g`, up frame, unit.
+    pub gimbal_axis: Vector3<f64>,
+    /// Spin axis at zero gimbal angle, up frame, unit, normal to `g`.
+    pub spin_axis_at_zero: Vector3<f64>,
+    /// Rotor speed, rpm.
+    pub rotor_speed_rpm: f64,
+    /// Rotor phase at t = 0, rad.
+    pub rotor_phase_rad: f64,
+}
+
+/// The CMG cluster.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CmgClusterConfig {
+    /// Angular momentum of each rotor, N m s.
+    pub rotor_momentum_nms: f64,
+    /// Gimbal rate limit, rad/s.
+    pub gimbal_rate_limit_rad_s: f64,
+    /// Time constant of the first-order gimbal-rate servo, s.
+    pub gimbal_time_constant_s: f64,
+    /// Static imbalance `U_s`, kg m.
+    pub static_imbalance_kg_m: f64,
+    /// Dynamic imbalance `U_d`, kg m^2.
+    pub dynamic_imbalance_kg_m2: f64,
+    /// The CMGs.
+    pub cmgs: [CmgConfig; NUM_CMGS],
+}
+
+/// Attitude controller design and rates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// Closed-loop natural frequency of the rigid-body design, Hz.
+    pub bandwidth_hz: f64,
+    /// Closed-loop damping ratio of the rigid-body design.
+    pub damping_ratio: f64,
+    /// Attitude loop rate, Hz.
+    pub rate_hz: f64,
+    /// Strut monitoring loop rate, Hz.
+    pub fdi_rate_hz: f64,
+}
+
+/// Sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorConfig {
+    /// Star tracker rate, Hz.
+    pub star_tracker_rate_hz: f64,
+    /// Star tracker noise, 1 sigma each axis, arcsec.
+    pub star_tracker_noise_arcsec: f64,
+    /// Gyro rate, Hz.
+    pub gyro_rate_hz: f64,
+    /// Gyro angle random walk, rad/s/sqrt(Hz).
+    pub gyro_noise_density: f64,
+    /// Strut sensor rate (length encoder and load cell), Hz.
+    pub strut_sensor_rate_hz: f64,
+    /// Length encoder noise, 1 sigma, m.
+    pub strut_length_noise_m: f64,
+    /// Load cell noise, 1 sigma, N.
+    pub strut_force_noise_n: f64,
+}
+
+/// The whole configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VipConfig {
+    /// The bus (with the down platform), bus frame.
+    pub bus: RigidBodyConfig,
+    /// The up platform system.
+    pub up: UpPlatformConfig,
+    /// The struts, in id order after validation.
+    pub struts: Vec<StrutConfig, MAX_STRUTS>,
+    /// The CMG cluster.
+    pub cmg: CmgClusterConfig,
+    /// The controller.
+    pub controller: ControllerConfig,
+    /// The sensors.
+    pub sensors: SensorConfig,
+}
+
+/// Where in the configuration a value sits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key {
+    /// Table: `bus`, `up_platform`, `strut`, `struts`, `cmg`, `cmgs`, `controller`, `sensors`.
+    pub table: &'static str,
+    /// Entry of an array of tables (0-based), if any.
+    pub index: Option<usize>,
+    /// Key in the table.
+    pub name: &'static str,
+}
+
+impl fmt::Display for Key {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.index {
+            Some(i) => write!(f, "{}[{}].{}", self.table, i, self.name),
+            None => write!(f, "{}.{}", self.table, self.name),
+        }
+    }
+}
+
+/// The offending value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    /// A number.
+    Scalar(f64),
+    /// A 3-vector.
+    Vector([f64; 3]),
+    /// A 3x3 matrix, row-major.
+    Matrix([[f64; 3]; 3]),
+    /// An integer (ids, counts).
+    Integer(i64),
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Scalar(x) => write!(f, "{x}"),
+            Value::Vector([a, b, c]) => write!(f, "[{a}, {b}, {c}]"),
+            Value::Matrix(m) => {
+                write!(f, "[")?;
+                for (i, r) in m.iter().enumerate() {
+                    if i > 0 {
+                        write!(f, ", ")?;
+                    }
+                    write!(f, "[{}, {}, {}]", r[0], r[1], r[2])?;
+                }
+                write!(f, "]")
+            }
+            Value::Integer(i) => write!(f, "{i}"),
+        }
+    }
+}
+
+/// Why a value was refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reason {
+    /// NaN or infinite.
+    NotFinite,
+    /// Must be strictly positive.
+    NotPositive,
+    /// Must not be negative.
+    Negative,
+    /// The inertia tensor is not symmetric.
+    NotSymmetric,
+    /// The inertia tensor is not positive definite (smallest principal moment given).
+    NotPositiveDefinite {
+        /// Smallest principal moment, kg m^2.
+        min_moment: f64,
+    },
+    /// Principal moments violate `I_a + I_b >= I_c`.
+    TriangleInequality {
+        /// Principal moments, ascending.
+        moments: [f64; 3],
+    },
+    /// The strut's joints coincide at the reference pose.
+    ZeroLengthStrut,
+    /// The strut has the same two joints as another one.
+    CoincidentStruts {
+        /// Id of the other strut.
+        other: u8,
+    },
+    /// The struts cannot hold all six degrees of freedom of the up platform.
+    SingularJacobian {
+        /// Ratio of the smallest to the largest singular value of the scaled Jacobian.
+        condition: f64,
+    },
+    /// The id appears twice.
+    DuplicateId,
+    /// An id in 1..=n is missing.
+    MissingId {
+        /// The missing id.
+        id: u8,
+    },
+    /// An id outside 1..=n.
+    IdOutOfRange,
+    /// Fewer than six or more than eight struts.
+    StrutCount,
+    /// Not exactly four CMGs.
+    CmgCount,
+    /// Not a unit vector (norm given).
+    NotUnit {
+        /// Its norm.
+        norm: f64,
+    },
+    /// The spin axis at zero is not normal to the gimbal axis (cosine given).
+    NotNormalToGimbal {
+        /// Cosine of the angle between them.
+        cosine: f64,
+    },
+    /// The rate is not a whole division of the fastest rate of the same loop family.
+    NotADivisorOf {
+        /// The faster rate, Hz.
+        base_hz: f64,
+    },
+}
+
+impl fmt::Display for Reason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Reason::NotFinite => write!(f, "must be a finite number (not NaN or infinite)"),
+            Reason::NotPositive => write!(f, "must be greater than zero"),
+            Reason::Negative => write!(f, "must not be negative"),
+            Reason::NotSymmetric => write!(f, "the inertia tensor must be symmetric"),
+            Reason::NotPositiveDefinite { min_moment } => write!(
+                f,
+                "the inertia tensor must be positive definite (smallest principal moment {min_moment:e} kg m^2)"
+            ),
+            Reason::TriangleInequality { moments } => write!(
+                f,
+                "principal moments {:.6e}, {:.6e}, {:.6e} kg m^2 violate the triangle inequality I1 + I2 >= I3: no physical body has them",
+                moments[0], moments[1], moments[2]
+            ),
+            Reason::ZeroLengthStrut => write!(
+                f,
+                "the strut has zero length at the reference pose (its down joint q and up joint p coincide)"
+            ),
+            Reason::CoincidentStruts { other } => {
+                write!(f, "the strut coincides with strut {other} (same two joints)")
+            }
+            Reason::SingularJacobian { condition } => write!(
+                f,
+                "the struts cannot hold the up platform: the strut Jacobian is singular (smallest/largest singular value {condition:e})"
+            ),
+            Reason::DuplicateId => write!(f, "this id is used by more than one entry"),
+            Reason::MissingId { id } => write!(f, "ids must run 1..=n without gaps; id {id} is missing"),
+            Reason::IdOutOfRange => write!(f, "ids must run 1..=n, n the number of entries"),
+            Reason::StrutCount => write!(f, "a platform needs 6 to 8 struts"),
+            Reason::CmgCount => write!(f, "the cluster needs exactly 4 CMGs"),
+            Reason::NotUnit { norm } => write!(f, "must be a unit vector (norm {norm})"),
+            Reason::NotNormalToGimbal { cosine } => write!(
+                f,
+                "must be normal to the gimbal axis (cosine of the angle between them {cosine})"
+            ),
+            Reason::NotADivisorOf { base_hz } => {
+                write!(f, "must divide the {base_hz} Hz base rate a whole number of times")
+            }
+        }
+    }
+}
+
+/// A refused configuration: the key, the value and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConfigError {
+    /// Where.
+    pub key: Key,
+    /// What was found.
+    pub value: Value,
+    /// Why it is refused.
+    pub reason: Reason,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} = {}: {}", self.key, self.value, self.reason)
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+/// Tolerances of the validation, stated once.
+pub mod tolerance {
+    /// Relative asymmetry allowed in an inertia tensor.
+    pub const INERTIA_SYMMETRY: f64 = 1e-9;
+    /// Relative slack on the triangle inequality of principal moments.
+    pub const TRIANGLE: f64 = 1e-9;
+    /// Shortest strut accepted, m.
+    pub const MIN_STRUT_LENGTH_M: f64 = 1e-6;
+    /// Joints closer than this are the same joint, m.
+    pub const COINCIDENT_M: f64 = 1e-9;
+    /// Smallest accepted ratio of singular values of the scaled strut Jacobian.
+    pub const JACOBIAN_CONDITION: f64 = 1e-6;
+    /// Allowed deviation of a direction's norm from 1 (the reference gives six digits).
+    pub const UNIT_NORM: f64 = 1e-4;
+    /// Allowed cosine between gimbal and spin axes.
+    pub const NORMAL_COSINE: f64 = 1e-4;
+}
+
+fn err(table: &'static str, index: Option<usize>, name: &'static str, value: Value, reason: Reason) -> ConfigError {
+    ConfigError { key: Key { table, index, name }, value, reason }
+}
+
+fn vec_value(v: &Vector3<f64>) -> Value {
+    Value::Vector([v.x, v.y, v.z])
+}
+
+fn mat_value(m: &Matrix3<f64>) -> Value {
+    Value::Matrix([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ])
+}
+
+/// Checks a number is finite and, per `sign`, positive or non-negative.
+#[derive(Clone, Copy)]
+enum Sign {
+    Positive,
+    NonNegative,
+    Any,
+}
+
+fn check_scalar(table: &'static str, index: Option<usize>, name: &'static str, x: f64, sign: Sign) -> Result<(), ConfigError> {
+    let v = Value::Scalar(x);
+    if !x.is_finite() {
+        return Err(err(table, index, name, v, Reason::NotFinite));
+    }
+    match sign {
+        Sign::Positive if x <= 0.0 => Err(err(table, index, name, v, Reason::NotPositive)),
+        Sign::NonNegative if x < 0.0 => Err(err(table, index, name, v, Reason::Negative)),
+        _ => Ok(()),
+    }
+}
+
+fn check_vector(table: &'static str, index: Option<usize>, name: &'static str, x: &Vector3<f64>) -> Result<(), ConfigError> {
+    if x.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(err(table, index, name, vec_value(x), Reason::NotFinite))
+    }
+}
+
+fn check_unit(table: &'static str, index: Option<usize>, name: &'static str, x: &Vector3<f64>) -> Result<(), ConfigError> {
+    check_vector(table, index, name, x)?;
+    let n = x.norm();
+    if (n - 1.0).abs() > tolerance::UNIT_NORM {
+        return Err(err(table, index, name, vec_value(x), Reason::NotUnit { norm: n }));
+    }
+    Ok(())
+}
+
+fn check_body(table: &'static str, b: &RigidBodyConfig) -> Result<(), ConfigError> {
+    check_scalar(table, None, "mass", b.mass_kg, Sign::Positive)?;
+    let i = &b.inertia_kg_m2;
+    let value = mat_value(i);
+    if !i.iter().all(|c| c.is_finite()) {
+        return Err(err(table, None, "inertia", value, Reason::NotFinite));
+    }
+    let scale = i.abs().max();
+    if (i - i.transpose()).abs().max() > tolerance::INERTIA_SYMMETRY * scale {
+        return Err(err(table, None, "inertia", value, Reason::NotSymmetric));
+    }
+    let eig = SymmetricEigen::new(*i).eigenvalues;
+    let mut m = [eig[0], eig[1], eig[2]];
+    m.sort_unstable_by(|a, b| a.total_cmp(b));
+    if m[0] <= 0.0 {
+        return Err(err(table, None, "inertia", value, Reason::NotPositiveDefinite { min_moment: m[0] }));
+    }
+    if m[0] + m[1] < m[2] * (1.0 - tolerance::TRIANGLE) {
+        return Err(err(table, None, "inertia", value, Reason::TriangleInequality { moments: m }));
+    }
+    Ok(())
+}
+
+fn check_strut_params(index: Option<usize>, p: &StrutParams) -> Result<(), ConfigError> {
+    let t = if index.is_some() { "struts" } else { "strut" };
+    check_scalar(t, index, "stiffness", p.stiffness_n_m, Sign::Positive)?;
+    check_scalar(t, index, "damping", p.damping_n_s_m, Sign::NonNegative)?;
+    check_scalar(t, index, "upper_mass", p.upper_mass_kg, Sign::NonNegative)?;
+    check_scalar(t, index, "lower_mass", p.lower_mass_kg, Sign::NonNegative)?;
+    check_scalar(t, index, "upper_length", p.upper_length_m, Sign::NonNegative)?;
+    check_scalar(t, index, "lower_length", p.lower_length_m, Sign::NonNegative)?;
+    check_scalar(t, index, "spherical_joint_friction", p.spherical_joint_friction_nms, Sign::NonNegative)?;
+    check_scalar(t, index, "universal_joint_friction", p.universal_joint_friction_nms, Sign::NonNegative)?;
+    check_scalar(t, index, "stroke_limit", p.stroke_limit_m, Sign::Positive)?;
+    check_scalar(t, index, "actuator_force_limit", p.actuator_force_limit_n, Sign::NonNegative)?;
+    check_scalar(t, index, "end_stop_stiffness", p.end_stop_stiffness_n_m, Sign::Positive)?;
+    check_scalar(t, index, "end_stop_damping", p.end_stop_damping_n_s_m, Sign::NonNegative)?;
+    Ok(())
+}
+
+fn check_ids(table: &'static str, ids: impl Iterator<Item = u8> + Clone, n: usize) -> Result<(), ConfigError> {
+    let mut seen = [false; 256];
+    for (i, id) in ids.clone().enumerate() {
+        let idx = usize::from(id);
+        if id == 0 || idx > n {
+            return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::IdOutOfRange));
+        }
+        if let Some(s) = seen.get_mut(idx) {
+            if *s {
+                return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::DuplicateId));
+            }
+            *s = true;
+        }
+    }
+    // With n entries in 1..=n and no duplicates, none can be missing; kept for a
+    // clear message should the two rules ever be relaxed.
+    for id in 1..=n {
+        if !seen.get(id).copied().unwrap_or(false) {
+            let id = u8::try_from(id).unwrap_or(u8::MAX);
+            return Err(err(table, None, "id", Value::Integer(i64::from(id)), Reason::MissingId { id }));
+        }
+    }
+    Ok(())
+}
+
+impl VipConfig {
+    /// Number of struts.
+    pub fn n_struts(&self) -> usize {
+        self.struts.len()
+    }
+
+    /// Natural length of each strut: its geometric length at the reference pose, m.
+    pub fn natural_length_m(&self, s: &StrutConfig) -> f64 {
+        (self.up.position_bus_m + s.p_up_m - s.q_bus_m).norm()
+    }
+
+    /// Sorts the struts and CMGs by id (after validation they run 1..=n).
+    pub fn sort_by_id(&mut self) {
+        self.struts.sort_unstable_by_key(|s| s.id);
+        self.cmg.cmgs.sort_unstable_by_key(|c| c.id);
+    }
+
+    /// The strut Jacobian of the up platform at the reference pose, bus held fixed:
+    /// row `i` is `[s_i^T, (p_i x s_i)^T]`, mapping the up platform's twist
+    /// `[t' (m/s); omega_p (rad/s)]` to strut length rates (m/s).
+    pub fn reference_jacobian(&self) -> Vec<[f64; 6], MAX_STRUTS> {
+        let mut rows = Vec::new();
+        for s in &self.struts {
+            let l = self.up.position_bus_m + s.p_up_m - s.q_bus_m;
+            let n = l.norm();
+            let u = if n > 0.0 { l / n } else { Vector3::zeros() };
+            let m = s.p_up_m.cross(&u);
+            // Capacity equals the strut capacity: cannot overflow.
+            let _ = rows.push([u.x, u.y, u.z, m.x, m.y, m.z]);
+        }
+        rows
+    }
+
+    /// Checks every physical constraint on the configuration.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_body("bus", &self.bus)?;
+        check_body("up_platform", &self.up.body)?;
+        check_vector("up_platform", None, "position", &self.up.position_bus_m)?;
+
+        let n = self.struts.len();
+        if !(MIN_STRUTS..=MAX_STRUTS).contains(&n) {
+            let count = i64::try_from(n).unwrap_or(i64::MAX);
+            return Err(err("struts", None, "id", Value::Integer(count), Reason::StrutCount));
+        }
+        check_ids("struts", self.struts.iter().map(|s| s.id), n)?;
+        for (i, s) in self.struts.iter().enumerate() {
+            check_vector("struts", Some(i), "q", &s.q_bus_m)?;
+            check_vector("struts", Some(i), "p", &s.p_up_m)?;
+            check_strut_params(Some(i), &s.params)?;
+            let len = self.natural_length_m(s);
+            if len < tolerance::MIN_STRUT_LENGTH_M {
+                return Err(err("struts", Some(i), "p", vec_value(&s.p_up_m), Reason::ZeroLengthStrut));
+            }
+            for o in self.struts.iter().take(i) {
+                let same_q = (o.q_bus_m - s.q_bus_m).norm() < tolerance::COINCIDENT_M;
+                let same_p = (o.p_up_m - s.p_up_m).norm() < tolerance::COINCIDENT_M;
+                if same_q && same_p {
+                    return Err(err("struts", Some(i), "q", vec_value(&s.q_bus_m), Reason::CoincidentStruts { other: o.id }));
+                }
+            }
+        }
+        let condition = self.jacobian_condition();
+        if condition < tolerance::JACOBIAN_CONDITION {
+            let count = i64::try_from(n).unwrap_or(i64::MAX);
+            return Err(err("struts", None, "p", Value::Integer(count), Reason::SingularJacobian { condition }));
+        }
+
+        let c = &self.cmg;
+        check_scalar("cmg", None, "rotor_momentum", c.rotor_momentum_nms, Sign::Positive)?;
+        check_scalar("cmg", None, "gimbal_rate_limit", c.gimbal_rate_limit_rad_s, Sign::Positive)?;
+        check_scalar("cmg", None, "gimbal_time_constant", c.gimbal_time_constant_s, Sign::Positive)?;
+        check_scalar("cmg", None, "static_imbalance", c.static_imbalance_kg_m, Sign::NonNegative)?;
+        check_scalar("cmg", None, "dynamic_imbalance", c.dynamic_imbalance_kg_m2, Sign::NonNegative)?;
+        check_ids("cmgs", c.cmgs.iter().map(|g| g.id), NUM_CMGS)?;
+        for (i, g) in c.cmgs.iter().enumerate() {
+            check_vector("cmgs", Some(i), "position", &g.position_up_m)?;
+            check_unit("cmgs", Some(i), "gimbal_axis", &g.gimbal_axis)?;
+            check_unit("cmgs", Some(i), "spin_axis_at_zero", &g.spin_axis_at_zero)?;
+            let cosine = g.gimbal_axis.dot(&g.spin_axis_at_zero);
+            if cosine.abs() > tolerance::NORMAL_COSINE {
+                return Err(err("cmgs", Some(i), "spin_axis_at_zero", vec_value(&g.spin_axis_at_zero), Reason::NotNormalToGimbal { cosine }));
+            }
+            check_scalar("cmgs", Some(i), "rotor_speed_rpm", g.rotor_speed_rpm, Sign::NonNegative)?;
+            check_scalar("cmgs", Some(i), "rotor_phase", g.rotor_phase_rad, Sign::Any)?;
+        }
+
+        let k = &self.controller;
+        check_scalar("controller", None, "bandwidth_hz", k.bandwidth_hz, Sign::Positive)?;
+        check_scalar("controller", None, "damping_ratio", k.damping_ratio, Sign::Positive)?;
+        check_scalar("controller", None, "rate_hz", k.rate_hz, Sign::Positive)?;
+        check_scalar("controller", None, "fdi_rate_hz", k.fdi_rate_hz, Sign::Positive)?;
+        check_divisor("controller", "rate_hz", k.rate_hz, k.fdi_rate_hz)?;
+
+        let s = &self.sensors;
+        check_scalar("sensors", None, "star_tracker_rate_hz", s.star_tracker_rate_hz, Sign::Positive)?;
+        check_scalar("sensors", None, "star_tracker_noise_arcsec", s.star_tracker_noise_arcsec, Sign::NonNegative)?;
+        check_scalar("sensors", None, "gyro_rate_hz", s.gyro_rate_hz, Sign::Positive)?;
+        check_scalar("sensors", None, "gyro_noise_density", s.gyro_noise_density, Sign::NonNegative)?;
+        check_scalar("sensors", None, "strut_sensor_rate_hz", s.strut_sensor_rate_hz, Sign::Positive)?;
+        check_scalar("sensors", None, "strut_length_noise", s.strut_length_noise_m, Sign::NonNegative)?;
+        check_scalar("sensors", None, "strut_force_noise", s.strut_force_noise_n, Sign::NonNegative)?;
+        Ok(())
+    }
+
+    /// Ratio of the smallest to the largest singular value of the reference strut
+    /// Jacobian, with its rotation columns scaled by the mean joint radius so that
+    /// translation and rotation weigh alike. Zero when the struts leave a mechanism.
+    pub fn jacobian_condition(&self) -> f64 {
+        let rows = self.reference_jacobian();
+        let n = rows.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let radius = self.struts.iter().map(|s| s.p_up_m.norm()).sum::<f64>() / n as f64;
+        let radius = if radius > 0.0 { radius } else { 1.0 };
+        let mut jtj = Matrix6::<f64>::zeros();
+        for r in &rows {
+            let mut v = Vector6::from_column_slice(r);
+            for k in 3..6 {
+                v[k] *= radius;
+            }
+            jtj += v * v.transpose();
+        }
+        let eig = SymmetricEigen::new(jtj).eigenvalues;
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for e in eig.iter() {
+            lo = lo.min(*e);
+            hi = hi.max(*e);
+        }
+        if hi <= 0.0 || !lo.is_finite() {
+            return 0.0;
+        }
+        libm::sqrt(lo.max(0.0) / hi)
+    }
+}
+
+fn check_divisor(table: &'static str, name: &'static str, slow_hz: f64, base_hz: f64) -> Result<(), ConfigError> {
+    let ratio = base_hz / slow_hz;
+    if ratio < 1.0 - 1e-9 || (ratio - libm::round(ratio)).abs() > 1e-9 * ratio {
+        return Err(err(table, None, name, Value::Scalar(slow_hz), Reason::NotADivisorOf { base_hz }));
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! Fixed-step explicit integrators.
+//!
+//! Classical fourth-order Runge-Kutta:
+//! `x+ = x + h/6 (k1 + 2 k2 + 2 k3 + k4)`, with stage times `t, t + h/2, t + h/2, t + h`.
+//! Generic over the state, so the closed-loop simulation can integrate extra states
+//! (gimbals) together with the bodies. Allocation-free: stages live on the stack.
+
+use crate::state::{PlantRate, PlantState};
+
+/// A state an explicit integrator can advance.
+pub trait OdeState: Copy {
+    /// Its time derivative.
+    type Rate: Copy;
+    /// `x + h r`.
+    fn advanced(&self, r: &Self::Rate, h: f64) -> Self;
+    /// `a + w b`.
+    fn rate_plus_scaled(a: &Self::Rate, b: &Self::Rate, w: f64) -> Self::Rate;
+}
+
+impl OdeState for PlantState {
+    type Rate = PlantRate;
+    fn advanced(&self, r: &PlantRate, h: f64) -> Self {
+        PlantState::advanced(self, r, h)
+    }
+    fn rate_plus_scaled(a: &PlantRate, b: &PlantRate, w: f64) -> PlantRate {
+        a.plus_scaled(b, w)
+    }
+}
+
+/// One RK4 step of `x' = f(t, x)` from `(t, x)` over `h`. `f` may fail; the first
+/// failure is returned.
+pub fn rk4<S: OdeState, E>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -> Result<S::Rate, E>) -> Result<S, E> {
+    let k1 = f(t, x)?;
+    let k2 = f(t + 0.5 * h, &x.advanced(&k1, 0.5 * h))?;
+    let k3 = f(t + 0.5 * h, &x.advanced(&k2, 0.5 * h))?;
+    let k4 = f(t + h, &x.advanced(&k3, h))?;
+    let sum = S::rate_plus_scaled(&S::rate_plus_scaled(&S::rate_plus_scaled(&k1, &k2, 2.0), &k3, 2.0), &k4, 1.0);
+    Ok(x.advanced(&sum, h / 6.0))
+}

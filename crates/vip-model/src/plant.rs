@@ -1,0 +1,203 @@
+//! The plant: model, state, time, strut conditions and the failure schedule, with the
+//! allocation-free [`Plant::step`].
+//!
+//! Failures take effect at their own onset time: a step that contains an onset is
+//! split there (at most one split per strut). At a sticking instant the velocity is
+//! projected onto the constraint (a plastic impact), then the Baumgarte-stabilised
+//! constraint holds the length.
+
+use core::fmt;
+
+use crate::config::VipConfig;
+use crate::constraint::Baumgarte;
+use crate::consts::MAX_STRUTS;
+use crate::dynamics::{DynamicsError, Evaluation, Inputs, PlantModel};
+use crate::failure::{Failure, FailureError, FailureKind, FailureSchedule, StrutStatus};
+use crate::integrator::rk4;
+use crate::state::PlantState;
+use crate::strut::StrutModel;
+
+/// Why a step failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepError {
+    /// The dynamics could not be evaluated.
+    Dynamics {
+        /// The error.
+        error: DynamicsError,
+        /// Simulation time, s.
+        time_s: f64,
+    },
+    /// The state became NaN or infinite (the step is too large for the dynamics).
+    NonFinite {
+        /// Simulation time at the start of the failed step, s.
+        time_s: f64,
+    },
+    /// The step is not a positive finite number.
+    BadStep {
+        /// The step given, s.
+        h_s: f64,
+    },
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::Dynamics { error, time_s } => write!(f, "at t = {time_s} s: {error}"),
+            StepError::NonFinite { time_s } => write!(f, "at t = {time_s} s: the state became non-finite; the integration step is too large for the dynamics"),
+            StepError::BadStep { h_s } => write!(f, "integration step {h_s} s must be a positive finite number"),
+        }
+    }
+}
+
+impl core::error::Error for StepError {}
+
+/// The simulated plant.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    model: PlantModel,
+    state: PlantState,
+    time_s: f64,
+    status: [StrutStatus; MAX_STRUTS],
+    schedule: FailureSchedule,
+    applied: [bool; MAX_STRUTS],
+}
+
+impl Plant {
+    /// A plant at the reference pose, at rest, at t = 0, with no failures. The
+    /// Baumgarte gains follow the nominal step `h_s` ([`Baumgarte::for_step`]).
+    pub fn new(cfg: &VipConfig, strut_model: StrutModel, h_s: f64) -> Self {
+        Self::with_model(PlantModel::new(cfg, strut_model, Baumgarte::for_step(h_s)))
+    }
+
+    /// A plant from a prepared model.
+    pub fn with_model(model: PlantModel) -> Self {
+        let state = model.reference_state();
+        Self { model, state, time_s: 0.0, status: [StrutStatus::Healthy; MAX_STRUTS], schedule: FailureSchedule::new(), applied: [false; MAX_STRUTS] }
+    }
+
+    /// Schedules a failure (at most one per strut).
+    pub fn schedule(&mut self, failure: Failure) -> Result<(), FailureError> {
+        self.schedule.add(failure, self.model.n_struts())
+    }
+
+    /// The failure schedule.
+    pub fn failures(&self) -> &FailureSchedule {
+        &self.schedule
+    }
+
+    /// The model.
+    pub fn model(&self) -> &PlantModel {
+        &self.model
+    }
+
+    /// The state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Replaces the state (initial conditions).
+    pub fn set_state(&mut self, state: PlantState) {
+        self.state = state;
+    }
+
+    /// Simulation time, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The strut conditions, by index (the first `n_struts` are meaningful).
+    pub fn status(&self) -> &[StrutStatus] {
+        self.status.get(..self.model.n_struts()).unwrap_or(&self.status)
+    }
+
+    /// Evaluates the dynamics at the present state with `inputs`: strut lengths and
+    /// forces (stuck struts: the constraint force), the wrench on the bus.
+    pub fn evaluate(&self, inputs: &Inputs) -> Result<Evaluation, StepError> {
+        self.model.evaluate(&self.state, self.status(), inputs).map_err(|error| StepError::Dynamics { error, time_s: self.time_s })
+    }
+
+    /// Applies every failure whose onset is at or before `now + eps`.
+    fn apply_due(&mut self, eps: f64) -> Result<(), StepError> {
+        let mut newly_stuck = false;
+        for i in 0..self.model.n_struts() {
+            let Some(f) = self.schedule.of_index(i).copied() else { continue };
+            let done = self.applied.get(i).copied().unwrap_or(true);
+            if done || f.at_s > self.time_s + eps {
+                continue;
+            }
+            let new = match f.kind {
+                FailureKind::Fractured => StrutStatus::Fractured,
+                FailureKind::Stuck => {
+                    newly_stuck = true;
+                    let length_m = self.model.strut_kinematics(&self.state, i).map_or(0.0, |k| k.length_m);
+                    StrutStatus::Stuck { length_m }
+                }
+            };
+            if let (Some(s), Some(a)) = (self.status.get_mut(i), self.applied.get_mut(i)) {
+                *s = new;
+                *a = true;
+            }
+        }
+        if newly_stuck {
+            let v = self.model.project_velocity(&self.state, self.status()).map_err(|error| StepError::Dynamics { error, time_s: self.time_s })?;
+            self.state.set_velocity(&v);
+        }
+        Ok(())
+    }
+
+    /// The earliest onset not yet applied, strictly after now + eps.
+    fn next_onset(&self, eps: f64) -> Option<f64> {
+        (0..self.model.n_struts())
+            .filter(|&i| !self.applied.get(i).copied().unwrap_or(true))
+            .filter_map(|i| self.schedule.of_index(i).map(|f| f.at_s))
+            .filter(|&t| t > self.time_s + eps)
+            .reduce(f64::min)
+    }
+
+    /// Advances by `h_s` with constant inputs.
+    pub fn step(&mut self, h_s: f64, inputs: &Inputs) -> Result<(), StepError> {
+        self.step_with(h_s, |_, _| *inputs)
+    }
+
+    /// Advances by `h_s`, the loads evaluated at every integrator stage by
+    /// `loads(t, state)` (time-varying disturbances, state-dependent torques).
+    pub fn step_with(&mut self, h_s: f64, mut loads: impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+        if !(h_s.is_finite() && h_s > 0.0) {
+            return Err(StepError::BadStep { h_s });
+        }
+        let eps = 1e-9 * h_s;
+        let t_end = self.time_s + h_s;
+        // One sub-step per onset inside the step plus the last one: bounded.
+        for _ in 0..=MAX_STRUTS {
+            self.apply_due(eps)?;
+            let target = match self.next_onset(eps) {
+                Some(t) if t < t_end - eps => t,
+                _ => t_end,
+            };
+            self.substep(target - self.time_s, &mut loads)?;
+            self.time_s = target;
+            if target >= t_end {
+                break;
+            }
+        }
+        self.time_s = t_end;
+        self.apply_due(eps)
+    }
+
+    fn substep(&mut self, h: f64, loads: &mut impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+        let t0 = self.time_s;
+        let model = &self.model;
+        let status = self.status.get(..model.n_struts()).unwrap_or(&self.status);
+        let mut next = rk4(&self.state, t0, h, |t, x| {
+            let inputs = loads(t, x);
+            model.evaluate(x, status, &inputs).map(|e| e.rate)
+        })
+        .map_err(|error| StepError::Dynamics { error, time_s: t0 })?;
+        next.normalise();
+        if !next.is_finite() {
+            return Err(StepError::NonFinite { time_s: t0 });
+        }
+        self.state = next;
+        Ok(())
+    }
+}

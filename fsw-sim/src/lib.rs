@@ -1,0 +1,1 @@
+//! Host-side simulator of the VIP strut-failure study.
