@@ -1,1 +1,14 @@
 //! Host-side simulator of the VIP strut-failure study.
+//!
+//! ```text
+//!   main.rs      the `fsw-sim` command line
+//!   commands     one function per subcommand (callable from tests)
+//!   analysis     linear analyses: modes
+//!   config       TOML configuration reader with key/value/reason errors
+//!   failures     failure sets given on the command line
+//! ```
+
+pub mod analysis;
+pub mod commands;
+pub mod config;
+pub mod failures;

@@ -1,0 +1,835 @@
+//! Host-side reader of the platform configuration: TOML file -> validated
+//! [`VipConfig`].
+//!
+//! The file layout is the one of `config/vip-reference.toml`: tables `[bus]`,
+//! `[up_platform]`, `[strut]` (parameters shared by every strut), `[[struts]]`
+//! (one entry per strut), `[cmg]`, `[[cmgs]]` (one entry per CMG), `[controller]`
+//! and `[sensors]`. SI units throughout; `rotor_phase` is in radians.
+//!
+//! Every key is required except:
+//! - `actuator_force_limit`, `end_stop_stiffness` and `end_stop_damping` in
+//!   `[strut]`: absent means 0.0, which [`StrutParams::with_derived_defaults`]
+//!   replaces by a value derived from the required keys;
+//! - in a `[[struts]]` entry, any key of `[strut]`: it overrides the shared value
+//!   for that strut only (the derived defaults then follow the strut's own values).
+//!
+//! Unknown keys are refused. The reader only translates the file; every physical
+//! check is [`VipConfig::validate`]'s, so an onboard build filling the struct by
+//! other means gets the same guarantees. On success the struts and CMGs are sorted
+//! by id; on any error nothing but the error is returned.
+//!
+//! Every [`ConfigFileError`] message names the file, the key as a TOML path with
+//! 0-based entry indices (`struts[3].q`, as [`vip_model::config::Key`] prints it),
+//! the value found, the reason, and for an entry of `[[struts]]` or `[[cmgs]]`
+//! the entry's `id`.
+
+use std::fmt;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+use toml::de::{DeTable, DeValue};
+use vip_model::config::{
+    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig,
+    SensorConfig, StrutConfig, StrutParams, UpPlatformConfig, Value, VipConfig,
+};
+use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
+
+// ---------------------------------------------------------------------------
+// File schema
+// ---------------------------------------------------------------------------
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileConfig {
+    bus: FileBody,
+    up_platform: FileUpPlatform,
+    strut: FileStrut,
+    struts: Vec<FileStrutEntry>,
+    cmg: FileCmg,
+    cmgs: Vec<FileCmgEntry>,
+    controller: FileController,
+    sensors: FileSensors,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileBody {
+    mass: f64,
+    inertia: [[f64; 3]; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileUpPlatform {
+    mass: f64,
+    inertia: [[f64; 3]; 3],
+    position: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileStrut {
+    stiffness: f64,
+    damping: f64,
+    upper_mass: f64,
+    lower_mass: f64,
+    upper_length: f64,
+    lower_length: f64,
+    spherical_joint_friction: f64,
+    universal_joint_friction: f64,
+    stroke_limit: f64,
+    actuator_force_limit: Option<f64>,
+    end_stop_stiffness: Option<f64>,
+    end_stop_damping: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileStrutEntry {
+    id: u8,
+    q: [f64; 3],
+    p: [f64; 3],
+    stiffness: Option<f64>,
+    damping: Option<f64>,
+    upper_mass: Option<f64>,
+    lower_mass: Option<f64>,
+    upper_length: Option<f64>,
+    lower_length: Option<f64>,
+    spherical_joint_friction: Option<f64>,
+    universal_joint_friction: Option<f64>,
+    stroke_limit: Option<f64>,
+    actuator_force_limit: Option<f64>,
+    end_stop_stiffness: Option<f64>,
+    end_stop_damping: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileCmg {
+    rotor_momentum: f64,
+    gimbal_rate_limit: f64,
+    gimbal_time_constant: f64,
+    static_imbalance: f64,
+    dynamic_imbalance: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileCmgEntry {
+    id: u8,
+    position: [f64; 3],
+    gimbal_axis: [f64; 3],
+    spin_axis_at_zero: [f64; 3],
+    rotor_speed_rpm: f64,
+    rotor_phase: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileController {
+    bandwidth_hz: f64,
+    damping_ratio: f64,
+    rate_hz: f64,
+    fdi_rate_hz: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSensors {
+    star_tracker_rate_hz: f64,
+    star_tracker_noise_arcsec: f64,
+    gyro_rate_hz: f64,
+    gyro_noise_density: f64,
+    strut_sensor_rate_hz: f64,
+    strut_length_noise: f64,
+    strut_force_noise: f64,
+}
+
+/// Where a strut's value of one `[strut]` key came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ParamSource {
+    /// The `[[struts]]` entry overrides it.
+    Entry,
+    /// The shared `[strut]` table gives it.
+    Shared,
+    /// Neither: [`StrutParams::with_derived_defaults`] derived it.
+    Derived,
+}
+
+impl FileStrutEntry {
+    /// The strut's parameters: its overrides over the shared ones, then the
+    /// derived defaults of the optional keys still absent (0.0).
+    fn params(&self, s: &FileStrut) -> StrutParams {
+        StrutParams {
+            stiffness_n_m: self.stiffness.unwrap_or(s.stiffness),
+            damping_n_s_m: self.damping.unwrap_or(s.damping),
+            upper_mass_kg: self.upper_mass.unwrap_or(s.upper_mass),
+            lower_mass_kg: self.lower_mass.unwrap_or(s.lower_mass),
+            upper_length_m: self.upper_length.unwrap_or(s.upper_length),
+            lower_length_m: self.lower_length.unwrap_or(s.lower_length),
+            spherical_joint_friction_nms: self
+                .spherical_joint_friction
+                .unwrap_or(s.spherical_joint_friction),
+            universal_joint_friction_nms: self
+                .universal_joint_friction
+                .unwrap_or(s.universal_joint_friction),
+            stroke_limit_m: self.stroke_limit.unwrap_or(s.stroke_limit),
+            actuator_force_limit_n: self
+                .actuator_force_limit
+                .or(s.actuator_force_limit)
+                .unwrap_or(0.0),
+            end_stop_stiffness_n_m: self
+                .end_stop_stiffness
+                .or(s.end_stop_stiffness)
+                .unwrap_or(0.0),
+            end_stop_damping_n_s_m: self.end_stop_damping.or(s.end_stop_damping).unwrap_or(0.0),
+        }
+        .with_derived_defaults()
+    }
+
+    /// Where this strut's value of key `name` came from; `None` if `name` is not a
+    /// `[strut]` key (`id`, `q`, `p`).
+    fn source_of(&self, s: &FileStrut, name: &str) -> Option<ParamSource> {
+        let (in_entry, in_shared) = match name {
+            "stiffness" => (self.stiffness.is_some(), true),
+            "damping" => (self.damping.is_some(), true),
+            "upper_mass" => (self.upper_mass.is_some(), true),
+            "lower_mass" => (self.lower_mass.is_some(), true),
+            "upper_length" => (self.upper_length.is_some(), true),
+            "lower_length" => (self.lower_length.is_some(), true),
+            "spherical_joint_friction" => (self.spherical_joint_friction.is_some(), true),
+            "universal_joint_friction" => (self.universal_joint_friction.is_some(), true),
+            "stroke_limit" => (self.stroke_limit.is_some(), true),
+            "actuator_force_limit" => (
+                self.actuator_force_limit.is_some(),
+                s.actuator_force_limit.is_some(),
+            ),
+            "end_stop_stiffness" => (
+                self.end_stop_stiffness.is_some(),
+                s.end_stop_stiffness.is_some(),
+            ),
+            "end_stop_damping" => (
+                self.end_stop_damping.is_some(),
+                s.end_stop_damping.is_some(),
+            ),
+            _ => return None,
+        };
+        Some(if in_entry {
+            ParamSource::Entry
+        } else if in_shared {
+            ParamSource::Shared
+        } else {
+            ParamSource::Derived
+        })
+    }
+}
+
+fn matrix(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| m[r][c])
+}
+
+fn vector(v: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+// ---------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------
+
+/// An entry of an array of tables (`[[struts]]` or `[[cmgs]]`) an error is in.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Entry {
+    /// The array: `struts` or `cmgs`.
+    pub table: String,
+    /// Position in the file, 0-based (the index of the key path `struts[3].q`).
+    pub index: usize,
+    /// The entry's `id`, if it has a readable one.
+    pub id: Option<i64>,
+}
+
+impl fmt::Display for Entry {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.id {
+            Some(id) => write!(
+                f,
+                "in the [[{}]] entry with id = {} (index {} counting from 0)",
+                self.table, id, self.index
+            ),
+            None => write!(
+                f,
+                "in the [[{}]] entry at index {} counting from 0 (it has no valid id)",
+                self.table, self.index
+            ),
+        }
+    }
+}
+
+/// A file the TOML parser or the schema (serde) refused, located in the file.
+#[derive(Debug, Clone)]
+pub struct TomlProblem {
+    /// The file (or other origin) of the text.
+    pub origin: String,
+    /// Key path of the offending item, e.g. `bus.mass`, `struts[3].q`; for a
+    /// missing key, the path it should have. `None` if it cannot be located.
+    pub key: Option<String>,
+    /// The offending value as written in the file (`<missing>` for a missing key),
+    /// `None` if it cannot be located.
+    pub value: Option<String>,
+    /// The `[[struts]]` / `[[cmgs]]` entry the key is in, if any.
+    pub entry: Option<Entry>,
+    /// 1-based line of the offending item, if known.
+    pub line: Option<usize>,
+    /// 1-based column (in characters) of the offending item, if known.
+    pub column: Option<usize>,
+    /// The reason: toml's or serde's message (names unknown or missing keys).
+    pub message: String,
+    /// toml's full report: line, column, the source line and the message.
+    pub report: String,
+}
+
+impl fmt::Display for TomlProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:", self.origin)?;
+        if let (Some(l), Some(c)) = (self.line, self.column) {
+            write!(f, " line {l}, column {c}:")?;
+        }
+        match (&self.key, &self.value) {
+            (Some(k), Some(v)) => write!(f, " {k} = {v}:")?,
+            (Some(k), None) => write!(f, " {k}:")?,
+            (None, Some(v)) => write!(f, " {v}:")?,
+            (None, None) => {}
+        }
+        write!(f, " {}", self.message)?;
+        if let Some(e) = &self.entry {
+            write!(f, "; {e}")?;
+        }
+        write!(f, "\n{}", self.report.trim_end())
+    }
+}
+
+/// A configuration that parsed but failed [`VipConfig::validate`] (or the CMG count).
+#[derive(Debug, Clone)]
+pub struct InvalidConfig {
+    /// The file (or other origin) of the text.
+    pub origin: String,
+    /// The model's error. Its key is the one to fix in the file: for a `[strut]`
+    /// key a strut takes from the shared table (or from the derived defaults),
+    /// `strut.<name>` rather than the model's `struts[i].<name>`.
+    pub error: ConfigError,
+    /// The `[[struts]]` / `[[cmgs]]` entry concerned, if any.
+    pub entry: Option<Entry>,
+    /// Where a strut parameter came from, when not from the entry itself.
+    pub note: Option<String>,
+}
+
+impl fmt::Display for InvalidConfig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.origin, self.error)?;
+        match (&self.note, &self.entry) {
+            (Some(n), _) => write!(f, "; {n}"),
+            (None, Some(e)) => write!(f, "; {e}"),
+            (None, None) => Ok(()),
+        }
+    }
+}
+
+/// Why a configuration file was refused. Every message names the file, the key,
+/// the value and the reason.
+#[derive(Debug)]
+pub enum ConfigFileError {
+    /// The file cannot be read.
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML.
+    Syntax(Box<TomlProblem>),
+    /// Valid TOML that does not fit the schema: unknown key, missing key, wrong type,
+    /// id out of the integer range.
+    Schema(Box<TomlProblem>),
+    /// The configuration fails a physical check of [`VipConfig::validate`].
+    Invalid(Box<InvalidConfig>),
+    /// More `[[struts]]` entries than the model holds.
+    TooManyStruts {
+        /// The file (or other origin) of the text.
+        origin: String,
+        /// Entries in the file.
+        count: usize,
+        /// Most the model holds ([`MAX_STRUTS`]).
+        limit: usize,
+    },
+    /// More `[[cmgs]]` entries than the model holds.
+    TooManyCmgs {
+        /// The file (or other origin) of the text.
+        origin: String,
+        /// Entries in the file.
+        count: usize,
+        /// The model's number of CMGs ([`NUM_CMGS`]).
+        limit: usize,
+    },
+}
+
+impl ConfigFileError {
+    /// The file (or other origin) the error is about.
+    pub fn origin(&self) -> &str {
+        match self {
+            ConfigFileError::Io { path, .. } => path,
+            ConfigFileError::Syntax(p) | ConfigFileError::Schema(p) => &p.origin,
+            ConfigFileError::Invalid(i) => &i.origin,
+            ConfigFileError::TooManyStruts { origin, .. }
+            | ConfigFileError::TooManyCmgs { origin, .. } => origin,
+        }
+    }
+
+    /// The key path to fix (`struts[3].q`, `strut.stroke_limit`, `struts`), if known.
+    pub fn key(&self) -> Option<String> {
+        match self {
+            ConfigFileError::Io { .. } => None,
+            ConfigFileError::Syntax(p) | ConfigFileError::Schema(p) => p.key.clone(),
+            ConfigFileError::Invalid(i) => Some(i.error.key.to_string()),
+            ConfigFileError::TooManyStruts { .. } => Some("struts".to_owned()),
+            ConfigFileError::TooManyCmgs { .. } => Some("cmgs".to_owned()),
+        }
+    }
+}
+
+impl fmt::Display for ConfigFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigFileError::Io { path, source } => {
+                write!(f, "{path}: cannot read the configuration file: {source}")
+            }
+            ConfigFileError::Syntax(p) => write!(f, "{p}"),
+            ConfigFileError::Schema(p) => write!(f, "{p}"),
+            ConfigFileError::Invalid(i) => write!(f, "{i}"),
+            ConfigFileError::TooManyStruts {
+                origin,
+                count,
+                limit,
+            } => write!(
+                f,
+                "{origin}: struts = {count} [[struts]] entries: a platform holds at most {limit} struts"
+            ),
+            ConfigFileError::TooManyCmgs {
+                origin,
+                count,
+                limit,
+            } => write!(
+                f,
+                "{origin}: cmgs = {count} [[cmgs]] entries: the cluster has exactly {limit} CMGs"
+            ),
+        }
+    }
+}
+
+/// The message of every variant already carries its cause (OS error, toml's report,
+/// the model's reason), so no source is chained: a chain printer would repeat it.
+/// The underlying errors stay reachable through the variants' fields.
+impl std::error::Error for ConfigFileError {}
+
+// ---------------------------------------------------------------------------
+// Locating toml errors in the file
+// ---------------------------------------------------------------------------
+
+#[derive(Debug, Clone)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// A node of the parsed document an error points at.
+struct Hit {
+    path: Vec<Seg>,
+    /// Text of the node's value.
+    value: Option<String>,
+}
+
+fn bare_key(k: &str) -> bool {
+    !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+fn format_path(path: &[Seg]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Seg::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                if bare_key(k) {
+                    s.push_str(k);
+                } else {
+                    s.push_str(&format!("{k:?}"));
+                }
+            }
+            Seg::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+/// Text of a value for a message: short values verbatim, tables by their header.
+fn value_text(text: &str, v: &toml::Spanned<DeValue<'_>>) -> Option<String> {
+    if v.get_ref().is_table() {
+        return Some("<table>".to_owned());
+    }
+    let raw = text.get(v.span())?;
+    let one_line = raw.split_whitespace().collect::<Vec<_>>().join(" ");
+    const MAX: usize = 120;
+    if one_line.chars().count() > MAX {
+        let cut: String = one_line.chars().take(MAX).collect();
+        Some(format!("{cut}..."))
+    } else {
+        Some(one_line)
+    }
+}
+
+/// Finds the deepest node whose key or value span satisfies `pred` (tables of
+/// arrays of tables have the span of their header, so every child is searched).
+fn find<'a>(
+    table: &'a DeTable<'a>,
+    text: &str,
+    pred: &dyn Fn(&std::ops::Range<usize>) -> bool,
+    path: &mut Vec<Seg>,
+) -> Option<Hit> {
+    for (k, v) in table.iter() {
+        path.push(Seg::Key(k.get_ref().to_string()));
+        if let Some(hit) = find_value(v, text, pred, path) {
+            return Some(hit);
+        }
+        if pred(&k.span()) {
+            return Some(Hit {
+                path: path.clone(),
+                value: value_text(text, v),
+            });
+        }
+        path.pop();
+    }
+    None
+}
+
+fn find_value<'a>(
+    v: &'a toml::Spanned<DeValue<'a>>,
+    text: &str,
+    pred: &dyn Fn(&std::ops::Range<usize>) -> bool,
+    path: &mut Vec<Seg>,
+) -> Option<Hit> {
+    match v.get_ref() {
+        DeValue::Table(t) => {
+            if let Some(hit) = find(t, text, pred, path) {
+                return Some(hit);
+            }
+        }
+        DeValue::Array(a) => {
+            for (i, e) in a.iter().enumerate() {
+                path.push(Seg::Index(i));
+                if let Some(hit) = find_value(e, text, pred, path) {
+                    return Some(hit);
+                }
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+    if pred(&v.span()) {
+        return Some(Hit {
+            path: path.clone(),
+            value: value_text(text, v),
+        });
+    }
+    None
+}
+
+/// The `[[struts]]`/`[[cmgs]]` entry a path is in, with its id read from the document.
+fn entry_of(root: &DeTable<'_>, path: &[Seg]) -> Option<Entry> {
+    let (Some(Seg::Key(table)), Some(Seg::Index(index))) = (path.first(), path.get(1)) else {
+        return None;
+    };
+    if table != "struts" && table != "cmgs" {
+        return None;
+    }
+    let id = root
+        .get(table.as_str())
+        .and_then(|a| a.get_ref().get(*index))
+        .and_then(|e| e.get_ref().get("id"))
+        .and_then(|id| id.get_ref().as_integer())
+        .and_then(|i| i64::from_str_radix(i.as_str(), i.radix()).ok());
+    Some(Entry {
+        table: table.clone(),
+        index: *index,
+        id,
+    })
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before.get(start..).map_or(0, |s| s.chars().count()) + 1;
+    (line, column)
+}
+
+/// Key name of a serde "missing field `name`" message.
+fn missing_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("missing field `")?;
+    rest.split('`').next()
+}
+
+/// Locates a toml/serde error in the document `root` (full or partial parse).
+fn toml_problem(origin: &str, text: &str, root: &DeTable<'_>, e: &toml::de::Error) -> TomlProblem {
+    let message = e.message().to_owned();
+    let mut problem = TomlProblem {
+        origin: origin.to_owned(),
+        key: None,
+        value: None,
+        entry: None,
+        line: None,
+        column: None,
+        message,
+        report: e.to_string(),
+    };
+    let Some(span) = e.span() else {
+        return problem;
+    };
+    let missing = missing_field(&problem.message).map(str::to_owned);
+    // serde reports a key missing from the root with an empty span at the start,
+    // which is no position in the file.
+    let root_missing = span.is_empty() && missing.is_some();
+    if !root_missing {
+        let (line, column) = line_column(text, span.start);
+        problem.line = Some(line);
+        problem.column = Some(column);
+    }
+
+    let hit = if root_missing {
+        Some(Hit {
+            path: Vec::new(),
+            value: None,
+        })
+    } else {
+        let exact = |r: &std::ops::Range<usize>| *r == span;
+        let within = |r: &std::ops::Range<usize>| r.contains(&span.start);
+        find(root, text, &exact, &mut Vec::new())
+            .or_else(|| find(root, text, &within, &mut Vec::new()))
+    };
+    if let Some(mut hit) = hit {
+        problem.entry = entry_of(root, &hit.path);
+        if let Some(name) = missing {
+            hit.path.push(Seg::Key(name));
+            hit.value = Some("<missing>".to_owned());
+        }
+        problem.key = Some(format_path(&hit.path)).filter(|k| !k.is_empty());
+        problem.value = hit.value;
+    }
+    problem
+}
+
+// ---------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------
+
+/// Reads, validates and returns the configuration in the TOML file at `path`
+/// (struts and CMGs sorted by id). The messages name the file as `path` displays.
+pub fn load_config(path: &Path) -> Result<VipConfig, ConfigFileError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
+        path: origin.clone(),
+        source,
+    })?;
+    parse_config(&text, &origin)
+}
+
+/// Parses and validates a configuration from TOML `text`; `origin` (a file name)
+/// is the name its error messages give the text. Struts and CMGs come sorted by id.
+pub fn parse_config(text: &str, origin: &str) -> Result<VipConfig, ConfigFileError> {
+    let doc = match DeTable::parse(text) {
+        Ok(doc) => doc,
+        Err(e) => {
+            let (partial, _) = DeTable::parse_recoverable(text);
+            return Err(ConfigFileError::Syntax(Box::new(toml_problem(
+                origin,
+                text,
+                partial.get_ref(),
+                &e,
+            ))));
+        }
+    };
+    let file: FileConfig = toml::from_str(text).map_err(|e| {
+        ConfigFileError::Schema(Box::new(toml_problem(origin, text, doc.get_ref(), &e)))
+    })?;
+    build(&file, origin)
+}
+
+fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> {
+    if file.struts.len() > MAX_STRUTS {
+        return Err(ConfigFileError::TooManyStruts {
+            origin: origin.to_owned(),
+            count: file.struts.len(),
+            limit: MAX_STRUTS,
+        });
+    }
+    if file.cmgs.len() > NUM_CMGS {
+        return Err(ConfigFileError::TooManyCmgs {
+            origin: origin.to_owned(),
+            count: file.cmgs.len(),
+            limit: NUM_CMGS,
+        });
+    }
+
+    let mut struts = heapless::Vec::<StrutConfig, MAX_STRUTS>::new();
+    for e in &file.struts {
+        let s = StrutConfig {
+            id: e.id,
+            q_bus_m: vector(&e.q),
+            p_up_m: vector(&e.p),
+            params: e.params(&file.strut),
+        };
+        struts.push(s).map_err(|_| ConfigFileError::TooManyStruts {
+            origin: origin.to_owned(),
+            count: file.struts.len(),
+            limit: MAX_STRUTS,
+        })?;
+    }
+
+    let cmgs: Vec<CmgConfig> = file
+        .cmgs
+        .iter()
+        .map(|g| CmgConfig {
+            id: g.id,
+            position_up_m: vector(&g.position),
+            gimbal_axis: vector(&g.gimbal_axis),
+            spin_axis_at_zero: vector(&g.spin_axis_at_zero),
+            rotor_speed_rpm: g.rotor_speed_rpm,
+            rotor_phase_rad: g.rotor_phase,
+        })
+        .collect();
+    let n_cmgs = cmgs.len();
+    let cmgs: [CmgConfig; NUM_CMGS] = cmgs.try_into().map_err(|_| {
+        // Fewer than NUM_CMGS: the fixed-size model cannot hold the cluster, so it is
+        // refused with the model's own reason.
+        ConfigFileError::Invalid(Box::new(InvalidConfig {
+            origin: origin.to_owned(),
+            error: ConfigError {
+                key: Key {
+                    table: "cmgs",
+                    index: None,
+                    name: "id",
+                },
+                value: Value::Integer(i64::try_from(n_cmgs).unwrap_or(i64::MAX)),
+                reason: Reason::CmgCount,
+            },
+            entry: None,
+            note: None,
+        }))
+    })?;
+
+    let c = &file.cmg;
+    let k = &file.controller;
+    let s = &file.sensors;
+    let mut config = VipConfig {
+        bus: RigidBodyConfig {
+            mass_kg: file.bus.mass,
+            inertia_kg_m2: matrix(&file.bus.inertia),
+        },
+        up: UpPlatformConfig {
+            body: RigidBodyConfig {
+                mass_kg: file.up_platform.mass,
+                inertia_kg_m2: matrix(&file.up_platform.inertia),
+            },
+            position_bus_m: vector(&file.up_platform.position),
+        },
+        struts,
+        cmg: CmgClusterConfig {
+            rotor_momentum_nms: c.rotor_momentum,
+            gimbal_rate_limit_rad_s: c.gimbal_rate_limit,
+            gimbal_time_constant_s: c.gimbal_time_constant,
+            static_imbalance_kg_m: c.static_imbalance,
+            dynamic_imbalance_kg_m2: c.dynamic_imbalance,
+            cmgs,
+        },
+        controller: ControllerConfig {
+            bandwidth_hz: k.bandwidth_hz,
+            damping_ratio: k.damping_ratio,
+            rate_hz: k.rate_hz,
+            fdi_rate_hz: k.fdi_rate_hz,
+        },
+        sensors: SensorConfig {
+            star_tracker_rate_hz: s.star_tracker_rate_hz,
+            star_tracker_noise_arcsec: s.star_tracker_noise_arcsec,
+            gyro_rate_hz: s.gyro_rate_hz,
+            gyro_noise_density: s.gyro_noise_density,
+            strut_sensor_rate_hz: s.strut_sensor_rate_hz,
+            strut_length_noise_m: s.strut_length_noise,
+            strut_force_noise_n: s.strut_force_noise,
+        },
+    };
+
+    config
+        .validate()
+        .map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
+    config.sort_by_id();
+    Ok(config)
+}
+
+/// Places a validation error in the file: the entry's id for an array entry, and
+/// `strut.<name>` for a strut parameter the entry takes from `[strut]`.
+/// `validate` runs before sorting, so its indices are the file's entry order.
+fn invalid(file: &FileConfig, origin: &str, mut error: ConfigError) -> InvalidConfig {
+    let mut entry = None;
+    let mut note = None;
+    if let Some(index) = error.key.index {
+        let id = match error.key.table {
+            "struts" => file.struts.get(index).map(|e| i64::from(e.id)),
+            "cmgs" => file.cmgs.get(index).map(|g| i64::from(g.id)),
+            _ => None,
+        };
+        let e = Entry {
+            table: error.key.table.to_owned(),
+            index,
+            id,
+        };
+        if error.key.table == "struts" {
+            let source = file
+                .struts
+                .get(index)
+                .and_then(|s| s.source_of(&file.strut, error.key.name));
+            match source {
+                Some(ParamSource::Shared) => {
+                    note = Some(format!(
+                        "the shared [strut] value, which the [[struts]] entry with id = {} (index {index} counting from 0) does not override",
+                        id.unwrap_or_default()
+                    ));
+                    error.key = Key {
+                        table: "strut",
+                        index: None,
+                        name: error.key.name,
+                    };
+                }
+                Some(ParamSource::Derived) => {
+                    note = Some(format!(
+                        "the default StrutParams::with_derived_defaults derives from the required [strut] keys (the key is absent from [strut] and from the [[struts]] entry with id = {} (index {index} counting from 0)); set it explicitly",
+                        id.unwrap_or_default()
+                    ));
+                    error.key = Key {
+                        table: "strut",
+                        index: None,
+                        name: error.key.name,
+                    };
+                }
+                Some(ParamSource::Entry) | None => {}
+            }
+        }
+        entry = Some(e);
+    }
+    InvalidConfig {
+        origin: origin.to_owned(),
+        error,
+        entry,
+        note,
+    }
+}
