@@ -15,11 +15,7 @@ const ORIGIN: &str = "modified-vip-reference.toml";
 /// `text` with the one occurrence of `from` replaced by `to` (fails if `from`
 /// does not occur exactly once, so that no test silently checks the reference).
 fn replace_once(text: &str, from: &str, to: &str) -> String {
-    assert_eq!(
-        text.matches(from).count(),
-        1,
-        "`{from}` must occur exactly once in the text"
-    );
+    assert_eq!(text.matches(from).count(), 1, "`{from}` must occur exactly once in the text");
     text.replacen(from, to, 1)
 }
 
@@ -36,10 +32,7 @@ fn rejected(text: &str) -> ConfigFileError {
 fn message(text: &str, parts: &[&str]) -> String {
     let m = rejected(text).to_string();
     println!("{m}\n");
-    assert!(
-        m.contains(ORIGIN),
-        "the message does not name the file:\n{m}"
-    );
+    assert!(m.contains(ORIGIN), "the message does not name the file:\n{m}");
     for p in parts {
         assert!(m.contains(p), "the message lacks `{p}`:\n{m}");
     }
@@ -47,10 +40,7 @@ fn message(text: &str, parts: &[&str]) -> String {
 }
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("the tests package sits in the workspace")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the tests package sits in the workspace").to_path_buf()
 }
 
 // The reference text of strut entries 1 to 6, `[[struts]]` header to `p` line.
@@ -80,14 +70,7 @@ fn unknown_key_at_top_level() {
     let e = rejected(&text);
     assert!(matches!(e, ConfigFileError::Schema(_)), "{e}");
     assert_eq!(e.key().as_deref(), Some("colour"));
-    message(
-        &text,
-        &[
-            "colour = \"blue\"",
-            "unknown field `colour`",
-            "line 1, column 1",
-        ],
-    );
+    message(&text, &["colour = \"blue\"", "unknown field `colour`", "line 1, column 1"]);
 
     let text = format!("{REFERENCE}\n[thermal]\nheater_power = 5.0\n");
     message(&text, &["thermal = <table>", "unknown field `thermal`"]);
@@ -98,28 +81,11 @@ fn unknown_key_inside_a_table() {
     let text = replace_once(REFERENCE, "mass = 1200.0\n", "mass = 1200.0\ncolour = 3\n");
     let e = rejected(&text);
     assert_eq!(e.key().as_deref(), Some("bus.colour"));
-    message(
-        &text,
-        &[
-            "bus.colour = 3",
-            "unknown field `colour`, expected `mass` or `inertia`",
-        ],
-    );
+    message(&text, &["bus.colour = 3", "unknown field `colour`, expected `mass` or `inertia`"]);
 
     // In an array entry: the message gives the entry's id.
-    let text = replace_once(
-        REFERENCE,
-        "[[struts]]\nid = 4\n",
-        "[[struts]]\nid = 4\nstifness = 1.0\n",
-    );
-    message(
-        &text,
-        &[
-            "struts[3].stifness = 1.0",
-            "unknown field `stifness`",
-            "[[struts]] entry with id = 4",
-        ],
-    );
+    let text = replace_once(REFERENCE, "[[struts]]\nid = 4\n", "[[struts]]\nid = 4\nstifness = 1.0\n");
+    message(&text, &["struts[3].stifness = 1.0", "unknown field `stifness`", "[[struts]] entry with id = 4"]);
 }
 
 #[test]
@@ -128,26 +94,14 @@ fn missing_key() {
     let e = rejected(&text);
     assert!(matches!(e, ConfigFileError::Schema(_)), "{e}");
     assert_eq!(e.key().as_deref(), Some("strut.damping"));
-    message(
-        &text,
-        &["strut.damping = <missing>", "missing field `damping`"],
-    );
+    message(&text, &["strut.damping = <missing>", "missing field `damping`"]);
 
     // In an array entry.
     let text = replace_once(REFERENCE, "p = [-0.187939,  0.068404, -0.100000]\n", "");
-    message(
-        &text,
-        &[
-            "struts[2].p = <missing>",
-            "missing field `p`",
-            "[[struts]] entry with id = 3",
-        ],
-    );
+    message(&text, &["struts[2].p = <missing>", "missing field `p`", "[[struts]] entry with id = 3"]);
 
     // A whole table.
-    let start = REFERENCE
-        .find("[sensors]")
-        .expect("the reference has [sensors]");
+    let start = REFERENCE.find("[sensors]").expect("the reference has [sensors]");
     let text = &REFERENCE[..start];
     message(text, &["sensors = <missing>", "missing field `sensors`"]);
 }
@@ -158,40 +112,18 @@ fn wrong_type() {
     let e = rejected(&text);
     assert!(matches!(e, ConfigFileError::Schema(_)), "{e}");
     assert_eq!(e.key().as_deref(), Some("up_platform.mass"));
-    message(
-        &text,
-        &[
-            "up_platform.mass = \"sixty\"",
-            "invalid type: string \"sixty\", expected f64",
-            "line 21, column 8",
-        ],
-    );
+    message(&text, &["up_platform.mass = \"sixty\"", "invalid type: string \"sixty\", expected f64", "line 21, column 8"]);
 
     // A vector of the wrong length, in an entry.
-    let text = replace_once(
-        REFERENCE,
-        "gimbal_axis = [0.0, 0.816497, 0.577350]",
-        "gimbal_axis = [0.0, 0.816497]",
-    );
+    let text = replace_once(REFERENCE, "gimbal_axis = [0.0, 0.816497, 0.577350]", "gimbal_axis = [0.0, 0.816497]");
     message(
         &text,
-        &[
-            "cmgs[1].gimbal_axis = [0.0, 0.816497]",
-            "invalid length 2, expected an array of length 3",
-            "[[cmgs]] entry with id = 2",
-        ],
+        &["cmgs[1].gimbal_axis = [0.0, 0.816497]", "invalid length 2, expected an array of length 3", "[[cmgs]] entry with id = 2"],
     );
 
     // An id beyond the integer type.
     let text = replace_once(REFERENCE, "[[struts]]\nid = 2\n", "[[struts]]\nid = 300\n");
-    message(
-        &text,
-        &[
-            "struts[1].id = 300",
-            "expected u8",
-            "[[struts]] entry with id = 300",
-        ],
-    );
+    message(&text, &["struts[1].id = 300", "expected u8", "[[struts]] entry with id = 300"]);
 }
 
 #[test]
@@ -213,46 +145,19 @@ fn nan_value() {
     assert!(matches!(e, ConfigFileError::Invalid(_)), "{e}");
     // A shared [strut] value is named as such, not as the first strut's.
     assert_eq!(e.key().as_deref(), Some("strut.stiffness"));
-    message(
-        &text,
-        &[
-            "strut.stiffness = NaN",
-            "must be a finite number",
-            "shared [strut] value",
-        ],
-    );
+    message(&text, &["strut.stiffness = NaN", "must be a finite number", "shared [strut] value"]);
 
-    let text = replace_once(
-        REFERENCE,
-        "position = [0.0, 0.0, 1.15]",
-        "position = [0.0, nan, 1.15]",
-    );
-    message(
-        &text,
-        &[
-            "up_platform.position = [0, NaN, 1.15]",
-            "must be a finite number",
-        ],
-    );
+    let text = replace_once(REFERENCE, "position = [0.0, 0.0, 1.15]", "position = [0.0, nan, 1.15]");
+    message(&text, &["up_platform.position = [0, NaN, 1.15]", "must be a finite number"]);
 }
 
 #[test]
 fn infinite_value() {
     let text = replace_once(REFERENCE, "rate_hz = 100.0 ", "rate_hz = inf ");
-    message(
-        &text,
-        &["controller.rate_hz = inf", "must be a finite number"],
-    );
+    message(&text, &["controller.rate_hz = inf", "must be a finite number"]);
 
     let text = replace_once(REFERENCE, "rotor_phase = 1.0\n", "rotor_phase = -inf\n");
-    message(
-        &text,
-        &[
-            "cmgs[2].rotor_phase = -inf",
-            "must be a finite number",
-            "[[cmgs]] entry with id = 3",
-        ],
-    );
+    message(&text, &["cmgs[2].rotor_phase = -inf", "must be a finite number", "[[cmgs]] entry with id = 3"]);
 }
 
 #[test]
@@ -260,10 +165,7 @@ fn non_positive_mass() {
     let text = replace_once(REFERENCE, "mass = 1200.0\n", "mass = -1200.0\n");
     message(&text, &["bus.mass = -1200", "must be greater than zero"]);
     let text = replace_once(REFERENCE, "mass = 60.0\n", "mass = -60.0\n");
-    message(
-        &text,
-        &["up_platform.mass = -60", "must be greater than zero"],
-    );
+    message(&text, &["up_platform.mass = -60", "must be greater than zero"]);
 }
 
 #[test]
@@ -271,26 +173,14 @@ fn zero_mass() {
     let text = replace_once(REFERENCE, "mass = 1200.0\n", "mass = 0.0\n");
     message(&text, &["bus.mass = 0:", "must be greater than zero"]);
     let text = replace_once(REFERENCE, "mass = 60.0\n", "mass = 0\n");
-    message(
-        &text,
-        &["up_platform.mass = 0:", "must be greater than zero"],
-    );
+    message(&text, &["up_platform.mass = 0:", "must be greater than zero"]);
 }
 
 #[test]
 fn inertia_not_symmetric() {
-    let text = replace_once(
-        REFERENCE,
-        "inertia = [[900.0, 0.0, 0.0], [0.0, 800.0, 0.0]",
-        "inertia = [[900.0, 5.0, 0.0], [0.0, 800.0, 0.0]",
-    );
-    message(
-        &text,
-        &[
-            "bus.inertia = [[900, 5, 0], [0, 800, 0], [0, 0, 600]]",
-            "the inertia tensor must be symmetric",
-        ],
-    );
+    let text =
+        replace_once(REFERENCE, "inertia = [[900.0, 0.0, 0.0], [0.0, 800.0, 0.0]", "inertia = [[900.0, 5.0, 0.0], [0.0, 800.0, 0.0]");
+    message(&text, &["bus.inertia = [[900, 5, 0], [0, 800, 0], [0, 0, 600]]", "the inertia tensor must be symmetric"]);
 }
 
 #[test]
@@ -301,13 +191,7 @@ fn inertia_not_positive_definite() {
         "inertia = [[2.4, 0.0, 0.0], [0.0, 2.4, 0.0], [0.0, 0.0, 3.6]]",
         "inertia = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
     );
-    message(
-        &text,
-        &[
-            "up_platform.inertia = [[1, 2, 0], [2, 1, 0], [0, 0, 1]]",
-            "must be positive definite",
-        ],
-    );
+    message(&text, &["up_platform.inertia = [[1, 2, 0], [2, 1, 0], [0, 0, 1]]", "must be positive definite"]);
 }
 
 #[test]
@@ -317,31 +201,14 @@ fn inertia_violates_triangle_inequality() {
         "inertia = [[2.4, 0.0, 0.0], [0.0, 2.4, 0.0], [0.0, 0.0, 3.6]]",
         "inertia = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]",
     );
-    message(
-        &text,
-        &[
-            "up_platform.inertia = [[1, 0, 0], [0, 1, 0], [0, 0, 3]]",
-            "violate the triangle inequality",
-        ],
-    );
+    message(&text, &["up_platform.inertia = [[1, 0, 0], [0, 1, 0], [0, 0, 3]]", "violate the triangle inequality"]);
 }
 
 #[test]
 fn zero_length_strut() {
     // up_platform.position + p == q, with position = [0, 0, 1.15].
-    let text = replace_once(
-        REFERENCE,
-        "p = [ 0.034730,  0.196962, -0.100000]",
-        "p = [-0.052094,  0.295442, -0.350000]",
-    );
-    message(
-        &text,
-        &[
-            "struts[1].p = [-0.052094, 0.295442, -0.35]",
-            "zero length",
-            "[[struts]] entry with id = 2",
-        ],
-    );
+    let text = replace_once(REFERENCE, "p = [ 0.034730,  0.196962, -0.100000]", "p = [-0.052094,  0.295442, -0.350000]");
+    message(&text, &["struts[1].p = [-0.052094, 0.295442, -0.35]", "zero length", "[[struts]] entry with id = 2"]);
 }
 
 #[test]
@@ -349,14 +216,7 @@ fn coincident_struts() {
     // Strut 5 given the joints of strut 4.
     let strut5_as_4 = STRUT[3].replace("id = 4", "id = 5");
     let text = replace_once(REFERENCE, STRUT[4], &strut5_as_4);
-    message(
-        &text,
-        &[
-            "struts[4].q = [-0.229813, -0.192836, 0.8]",
-            "coincides with strut 4",
-            "[[struts]] entry with id = 5",
-        ],
-    );
+    message(&text, &["struts[4].q = [-0.229813, -0.192836, 0.8]", "coincides with strut 4", "[[struts]] entry with id = 5"]);
 }
 
 #[test]
@@ -371,7 +231,7 @@ fn singular_strut_jacobian() {
         let (x, y) = (xy.next().expect("x"), xy.next().expect("y"));
         text = replace_once(&text, q_line, &format!("q = [{x}, {y}, 0.800000]"));
     }
-    message(&text, &["struts.p = 6", "the strut Jacobian is singular"]);
+    message(&text, &[": struts", "the strut Jacobian is singular"]);
 
     // All six struts through one point: every down joint at the same place.
     let mut text = REFERENCE.to_owned();
@@ -379,23 +239,20 @@ fn singular_strut_jacobian() {
         let q_line = block.lines().nth(2).expect("q line");
         text = replace_once(&text, q_line, "q = [0.0, 0.0, 0.800000]");
     }
-    message(&text, &["struts.p = 6", "the strut Jacobian is singular"]);
+    message(&text, &[": struts", "the strut Jacobian is singular"]);
 }
 
 #[test]
 fn duplicate_strut_id() {
     let text = replace_once(REFERENCE, "[[struts]]\nid = 2\n", "[[struts]]\nid = 1\n");
-    message(
-        &text,
-        &["struts[1].id = 1", "this id is used by more than one entry"],
-    );
+    message(&text, &["struts[1].id = 1", "this id is used by more than one entry"]);
 }
 
 #[test]
 fn missing_strut_id() {
     // ids 1, 2, 3, 4, 5, 7: 6 is missing.
     let text = replace_once(REFERENCE, "[[struts]]\nid = 6\n", "[[struts]]\nid = 7\n");
-    message(&text, &["struts[5].id = 7", "ids must run 1..=n"]);
+    message(&text, &["struts[5].id = 7", "ids must run 1..=n", "id 6 is missing"]);
 }
 
 #[test]
@@ -403,57 +260,25 @@ fn zero_stroke_limit() {
     let text = replace_once(REFERENCE, "stroke_limit = 0.01 ", "stroke_limit = 0.0 ");
     let e = rejected(&text);
     assert_eq!(e.key().as_deref(), Some("strut.stroke_limit"));
-    message(
-        &text,
-        &["strut.stroke_limit = 0:", "must be greater than zero"],
-    );
+    message(&text, &["strut.stroke_limit = 0:", "must be greater than zero"]);
 
     // As a per-strut override: named by the entry.
-    let text = replace_once(
-        REFERENCE,
-        "id = 3\nq = [-0.229813",
-        "id = 3\nstroke_limit = 0.0\nq = [-0.229813",
-    );
+    let text = replace_once(REFERENCE, "id = 3\nq = [-0.229813", "id = 3\nstroke_limit = 0.0\nq = [-0.229813");
     let e = rejected(&text);
     assert_eq!(e.key().as_deref(), Some("struts[2].stroke_limit"));
-    message(
-        &text,
-        &[
-            "struts[2].stroke_limit = 0:",
-            "must be greater than zero",
-            "[[struts]] entry with id = 3",
-        ],
-    );
+    message(&text, &["struts[2].stroke_limit = 0:", "must be greater than zero", "[[struts]] entry with id = 3"]);
 }
 
 #[test]
 fn negative_optional_strut_key() {
-    let text = replace_once(
-        REFERENCE,
-        "stroke_limit = 0.01 ",
-        "end_stop_stiffness = -1.0\nstroke_limit = 0.01 ",
-    );
-    message(
-        &text,
-        &["strut.end_stop_stiffness = -1", "must be greater than zero"],
-    );
+    let text = replace_once(REFERENCE, "stroke_limit = 0.01 ", "end_stop_stiffness = -1.0\nstroke_limit = 0.01 ");
+    message(&text, &["strut.end_stop_stiffness = -1", "must be greater than zero"]);
 }
 
 #[test]
 fn cmg_entry_refused_with_its_id() {
-    let text = replace_once(
-        REFERENCE,
-        "gimbal_axis = [-0.816497, 0.0, 0.577350]",
-        "gimbal_axis = [-0.9, 0.0, 0.577350]",
-    );
-    message(
-        &text,
-        &[
-            "cmgs[2].gimbal_axis = [-0.9, 0, 0.57735]",
-            "must be a unit vector",
-            "[[cmgs]] entry with id = 3",
-        ],
-    );
+    let text = replace_once(REFERENCE, "gimbal_axis = [-0.816497, 0.0, 0.577350]", "gimbal_axis = [-0.9, 0.0, 0.577350]");
+    message(&text, &["cmgs[2].gimbal_axis = [-0.9, 0, 0.57735]", "must be a unit vector", "[[cmgs]] entry with id = 3"]);
 }
 
 // ---------------------------------------------------------------------------
@@ -467,27 +292,14 @@ fn too_many_struts() {
                  [[struts]]\nid = 9\nq = [-0.3, 0.0, 0.8]\np = [-0.2, 0.0, -0.1]\n\n";
     let text = replace_once(REFERENCE, "[cmg]\n", &format!("{extra}[cmg]\n"));
     let e = rejected(&text);
-    assert!(
-        matches!(
-            e,
-            ConfigFileError::TooManyStruts {
-                count: 9,
-                limit: 8,
-                ..
-            }
-        ),
-        "{e}"
-    );
-    message(
-        &text,
-        &["struts = 9 [[struts]] entries", "at most 8 struts"],
-    );
+    assert!(matches!(e, ConfigFileError::TooManyStruts { count: 9, limit: 8, .. }), "{e}");
+    message(&text, &["struts = 9 [[struts]] entries", "at most 8 struts"]);
 }
 
 #[test]
 fn too_few_struts() {
     let text = replace_once(REFERENCE, STRUT[5], "");
-    message(&text, &["struts.id = 5", "a platform needs 6 to 8 struts"]);
+    message(&text, &[": struts", "= 5:", "a platform needs 6 to 8 struts"]);
 }
 
 #[test]
@@ -497,25 +309,11 @@ fn wrong_number_of_cmgs() {
     let cmg4 = &REFERENCE[start..end];
 
     let fewer = REFERENCE.replacen(cmg4, "", 1);
-    message(&fewer, &["cmgs.id = 3", "the cluster needs exactly 4 CMGs"]);
+    message(&fewer, &[": cmgs", "= 3:", "the cluster needs exactly 4 CMGs"]);
 
-    let more = REFERENCE.replacen(
-        cmg4,
-        &format!("{cmg4}{}", cmg4.replace("id = 4", "id = 5")),
-        1,
-    );
+    let more = REFERENCE.replacen(cmg4, &format!("{cmg4}{}", cmg4.replace("id = 4", "id = 5")), 1);
     let e = rejected(&more);
-    assert!(
-        matches!(
-            e,
-            ConfigFileError::TooManyCmgs {
-                count: 5,
-                limit: 4,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    assert!(matches!(e, ConfigFileError::TooManyCmgs { count: 5, limit: 4, .. }), "{e}");
     message(&more, &["cmgs = 5 [[cmgs]] entries", "exactly 4 CMGs"]);
 }
 
@@ -528,10 +326,7 @@ fn reference_files_load() {
     let root = workspace_root();
     let c = load_config(&root.join("config/vip-reference.toml")).expect("reference loads");
     assert_eq!(c.n_struts(), 6);
-    assert_eq!(
-        c.struts.iter().map(|s| s.id).collect::<Vec<_>>(),
-        [1, 2, 3, 4, 5, 6]
-    );
+    assert_eq!(c.struts.iter().map(|s| s.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6]);
     assert_eq!(c.bus.mass_kg, 1200.0);
     assert_eq!(c.bus.inertia_kg_m2[(1, 1)], 800.0);
     assert_eq!(c.up.position_bus_m.z, 1.15);
@@ -543,21 +338,12 @@ fn reference_files_load() {
     assert_eq!(c.cmg.cmgs[3].rotor_phase_rad, 1.5);
     assert_eq!(c.controller.fdi_rate_hz, 1000.0);
     assert_eq!(c.sensors.strut_force_noise_n, 0.01);
-    assert_eq!(
-        parse_config(REFERENCE, "vip-reference.toml").expect("parses"),
-        c
-    );
+    assert_eq!(parse_config(REFERENCE, "vip-reference.toml").expect("parses"), c);
 
     let o = load_config(&root.join("config/vip-octostrut.toml")).expect("octostrut loads");
-    assert_eq!(
-        parse_config(OCTOSTRUT, "vip-octostrut.toml").expect("parses"),
-        o
-    );
+    assert_eq!(parse_config(OCTOSTRUT, "vip-octostrut.toml").expect("parses"), o);
     assert_eq!(o.n_struts(), 8);
-    assert_eq!(
-        o.struts.iter().map(|s| s.id).collect::<Vec<_>>(),
-        [1, 2, 3, 4, 5, 6, 7, 8]
-    );
+    assert_eq!(o.struts.iter().map(|s| s.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6, 7, 8]);
     assert!(o.struts.iter().all(|s| s.params.stiffness_n_m == 7.5e4));
 }
 
@@ -570,19 +356,12 @@ fn unreadable_file_names_path_and_os_error() {
     assert!(m.contains("no-such-file.toml"), "{m}");
     assert!(m.contains("cannot read the configuration file"), "{m}");
     let os = std::io::Error::from(std::io::ErrorKind::NotFound).to_string();
-    assert!(
-        m.to_lowercase().contains("no such file") || m.contains(&os),
-        "{m}"
-    );
+    assert!(m.to_lowercase().contains("no such file") || m.contains(&os), "{m}");
 }
 
 #[test]
 fn per_strut_override_takes_effect() {
-    let text = replace_once(
-        REFERENCE,
-        "id = 3\nq = [-0.229813",
-        "id = 3\nstiffness = 2.0e5\nq = [-0.229813",
-    );
+    let text = replace_once(REFERENCE, "id = 3\nq = [-0.229813", "id = 3\nstiffness = 2.0e5\nq = [-0.229813");
     let c = parse_config(&text, ORIGIN).expect("valid");
     for s in &c.struts {
         let k = if s.id == 3 { 2.0e5 } else { 1.0e5 };
@@ -595,7 +374,7 @@ fn per_strut_override_takes_effect() {
 }
 
 #[test]
-fn optional_keys_default_as_with_derived_defaults() {
+fn optional_keys_take_their_derived_defaults() {
     let c = parse_config(REFERENCE, ORIGIN).expect("valid");
     let expected = StrutParams {
         stiffness_n_m: 1.0e5,
@@ -607,11 +386,10 @@ fn optional_keys_default_as_with_derived_defaults() {
         spherical_joint_friction_nms: 0.01,
         universal_joint_friction_nms: 0.01,
         stroke_limit_m: 0.01,
-        actuator_force_limit_n: 0.0,
-        end_stop_stiffness_n_m: 0.0,
-        end_stop_damping_n_s_m: 0.0,
-    }
-    .with_derived_defaults();
+        actuator_force_limit_n: 1.0e5 * 0.01,
+        end_stop_stiffness_n_m: 1.0e7,
+        end_stop_damping_n_s_m: 2000.0,
+    };
     assert_eq!(expected.actuator_force_limit_n, 1.0e5 * 0.01);
     assert_eq!(expected.end_stop_stiffness_n_m, 1.0e7);
     assert_eq!(expected.end_stop_damping_n_s_m, 2000.0);
@@ -625,11 +403,7 @@ fn optional_keys_default_as_with_derived_defaults() {
         "stroke_limit = 0.01 ",
         "actuator_force_limit = 50.0\nend_stop_stiffness = 3.0e6\nend_stop_damping = 700.0\nstroke_limit = 0.01 ",
     );
-    let text = replace_once(
-        &text,
-        "id = 5\nq = [",
-        "id = 5\nend_stop_damping = 900.0\nq = [",
-    );
+    let text = replace_once(&text, "id = 5\nq = [", "id = 5\nend_stop_damping = 900.0\nq = [");
     let c = parse_config(&text, ORIGIN).expect("valid");
     for s in &c.struts {
         assert_eq!(s.params.actuator_force_limit_n, 50.0);
@@ -646,10 +420,7 @@ fn entries_come_sorted_by_id() {
     let text = replace_once(&text, "[[struts]]\nid = 2\n", "[[struts]]\nid = 1\n");
     let text = replace_once(&text, "[[struts]]\nid = 0\n", "[[struts]]\nid = 2\n");
     let c = parse_config(&text, ORIGIN).expect("valid");
-    assert_eq!(
-        c.struts.iter().map(|s| s.id).collect::<Vec<_>>(),
-        [1, 2, 3, 4, 5, 6]
-    );
+    assert_eq!(c.struts.iter().map(|s| s.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5, 6]);
     assert_eq!(c.struts[0].q_bus_m.x, -0.052094);
     assert_eq!(c.struts[1].q_bus_m.x, 0.281908);
 }
@@ -659,19 +430,18 @@ fn project_copies_match_shared_reference() {
     let root = workspace_root();
     let shared = root.join("../shared/reference");
     if !shared.is_dir() {
-        println!(
-            "note: {} does not exist; the comparison with the shared reference is skipped",
-            shared.display()
-        );
+        println!("note: {} does not exist; the comparison with the shared reference is skipped", shared.display());
         return;
     }
     for name in ["vip-reference.toml", "vip-octostrut.toml"] {
         let ours = std::fs::read(root.join("config").join(name)).expect("project copy");
         let theirs = std::fs::read(shared.join(name)).expect("shared copy");
-        assert!(
-            ours == theirs,
-            "config/{name} differs from {}",
-            shared.join(name).display()
-        );
+        assert!(ours == theirs, "config/{name} differs from {}", shared.join(name).display());
     }
+}
+
+#[test]
+fn strut_dimension_longer_than_strut() {
+    let text = replace_once(REFERENCE, "id = 2\nq = [", "id = 2\nupper_length = 0.5\nq = [");
+    message(&text, &["struts[1].upper_length = 0.5", "must be shorter than the strut's natural length"]);
 }

@@ -58,15 +58,15 @@ fn independent_frequencies(cfg: &VipConfig, failures: &[FailureSpec], bus: BusMo
         let j = DMatrix::from_rows(&constraints.iter().map(|r| r.transpose()).collect::<Vec<_>>());
         let svd = j.clone().svd(false, true);
         let vt = svd.v_t.unwrap();
-        let full_vt = {
+        {
             // Complete the basis: null space = orthogonal complement of the row space.
             let row_space = vt.rows(0, constraints.len()).transpose();
             let proj = DMatrix::identity(n, n) - &row_space * row_space.transpose();
             let e = SymmetricEigen::new(proj);
-            let cols: Vec<DVector<f64>> = e.eigenvalues.iter().zip(e.eigenvectors.column_iter()).filter(|(v, _)| **v > 0.5).map(|(_, c)| c.into_owned()).collect();
+            let cols: Vec<DVector<f64>> =
+                e.eigenvalues.iter().zip(e.eigenvectors.column_iter()).filter(|(v, _)| **v > 0.5).map(|(_, c)| c.into_owned()).collect();
             DMatrix::from_columns(&cols)
-        };
-        full_vt
+        }
     };
     let mr = z.transpose() * &m * &z;
     let kr = z.transpose() * &k * &z;
@@ -194,7 +194,10 @@ fn val_free_vibration_matches_linear_modes() {
             }
             let measured = crossing_frequency(&ts, &ys);
             let rel = (measured - f).abs() / f;
-            println!("{model:?} mode {}: linear {f:.4} Hz, nonlinear {measured:.4} Hz ({rel:.1e}), leak {leak:.1e}", i - und.zero_modes + 1);
+            println!(
+                "{model:?} mode {}: linear {f:.4} Hz, nonlinear {measured:.4} Hz ({rel:.1e}), leak {leak:.1e}",
+                i - und.zero_modes + 1
+            );
             // RK4 phase error at this step is ~(w h)^4 / 120 < 1e-8 and the zero-crossing
             // interpolation error smaller still: 1e-6 leaves room only for a model mismatch.
             assert!(rel < 1e-6, "{model:?} mode {i}: nonlinear {measured} Hz vs linear {f} Hz");

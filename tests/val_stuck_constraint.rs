@@ -21,11 +21,7 @@ fn cmg_like(t: f64) -> Inputs {
     let w = 2.0 * std::f64::consts::PI * 100.0;
     let slow = 2.0 * std::f64::consts::PI * 0.1;
     let rot = Vector3::new((w * t).cos(), (w * t).sin(), 0.0);
-    Inputs {
-        torque_up_nm: Vector3::new(1.0, -0.7, 0.5) * (slow * t).sin() + rot * 0.04,
-        force_up_n: rot * 0.8,
-        ..Inputs::default()
-    }
+    Inputs { torque_up_nm: Vector3::new(1.0, -0.7, 0.5) * (slow * t).sin() + rot * 0.04, force_up_n: rot * 0.8, ..Inputs::default() }
 }
 
 fn run_drift(model: StrutModel, strut: u8) -> f64 {

@@ -8,7 +8,7 @@
 //!
 //! Every key is required except:
 //! - `actuator_force_limit`, `end_stop_stiffness` and `end_stop_damping` in
-//!   `[strut]`: absent means 0.0, which [`StrutParams::with_derived_defaults`]
+//!   `[strut]`: absent means 0.0, which the `StrutParams::default_*` functions
 //!   replaces by a value derived from the required keys;
 //! - in a `[[struts]]` entry, any key of `[strut]`: it overrides the shared value
 //!   for that strut only (the derived defaults then follow the strut's own values).
@@ -30,8 +30,8 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use toml::de::{DeTable, DeValue};
 use vip_model::config::{
-    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig,
-    SensorConfig, StrutConfig, StrutParams, UpPlatformConfig, Value, VipConfig,
+    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
+    UpPlatformConfig, Value, VipConfig,
 };
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 
@@ -153,7 +153,7 @@ enum ParamSource {
     Entry,
     /// The shared `[strut]` table gives it.
     Shared,
-    /// Neither: [`StrutParams::with_derived_defaults`] derived it.
+    /// Neither: the `StrutParams::default_*` functions derived it.
     Derived,
 }
 
@@ -161,31 +161,27 @@ impl FileStrutEntry {
     /// The strut's parameters: its overrides over the shared ones, then the
     /// derived defaults of the optional keys still absent (0.0).
     fn params(&self, s: &FileStrut) -> StrutParams {
-        StrutParams {
+        let base = StrutParams {
             stiffness_n_m: self.stiffness.unwrap_or(s.stiffness),
             damping_n_s_m: self.damping.unwrap_or(s.damping),
             upper_mass_kg: self.upper_mass.unwrap_or(s.upper_mass),
             lower_mass_kg: self.lower_mass.unwrap_or(s.lower_mass),
             upper_length_m: self.upper_length.unwrap_or(s.upper_length),
             lower_length_m: self.lower_length.unwrap_or(s.lower_length),
-            spherical_joint_friction_nms: self
-                .spherical_joint_friction
-                .unwrap_or(s.spherical_joint_friction),
-            universal_joint_friction_nms: self
-                .universal_joint_friction
-                .unwrap_or(s.universal_joint_friction),
+            spherical_joint_friction_nms: self.spherical_joint_friction.unwrap_or(s.spherical_joint_friction),
+            universal_joint_friction_nms: self.universal_joint_friction.unwrap_or(s.universal_joint_friction),
             stroke_limit_m: self.stroke_limit.unwrap_or(s.stroke_limit),
-            actuator_force_limit_n: self
-                .actuator_force_limit
-                .or(s.actuator_force_limit)
-                .unwrap_or(0.0),
-            end_stop_stiffness_n_m: self
-                .end_stop_stiffness
-                .or(s.end_stop_stiffness)
-                .unwrap_or(0.0),
-            end_stop_damping_n_s_m: self.end_stop_damping.or(s.end_stop_damping).unwrap_or(0.0),
-        }
-        .with_derived_defaults()
+            actuator_force_limit_n: 0.0,
+            end_stop_stiffness_n_m: 0.0,
+            end_stop_damping_n_s_m: 0.0,
+        };
+        let mut p = base;
+        p.actuator_force_limit_n =
+            self.actuator_force_limit.or(s.actuator_force_limit).unwrap_or_else(|| base.default_actuator_force_limit_n());
+        p.end_stop_stiffness_n_m =
+            self.end_stop_stiffness.or(s.end_stop_stiffness).unwrap_or_else(|| base.default_end_stop_stiffness_n_m());
+        p.end_stop_damping_n_s_m = self.end_stop_damping.or(s.end_stop_damping).unwrap_or_else(|| base.default_end_stop_damping_n_s_m());
+        p
     }
 
     /// Where this strut's value of key `name` came from; `None` if `name` is not a
@@ -201,18 +197,9 @@ impl FileStrutEntry {
             "spherical_joint_friction" => (self.spherical_joint_friction.is_some(), true),
             "universal_joint_friction" => (self.universal_joint_friction.is_some(), true),
             "stroke_limit" => (self.stroke_limit.is_some(), true),
-            "actuator_force_limit" => (
-                self.actuator_force_limit.is_some(),
-                s.actuator_force_limit.is_some(),
-            ),
-            "end_stop_stiffness" => (
-                self.end_stop_stiffness.is_some(),
-                s.end_stop_stiffness.is_some(),
-            ),
-            "end_stop_damping" => (
-                self.end_stop_damping.is_some(),
-                s.end_stop_damping.is_some(),
-            ),
+            "actuator_force_limit" => (self.actuator_force_limit.is_some(), s.actuator_force_limit.is_some()),
+            "end_stop_stiffness" => (self.end_stop_stiffness.is_some(), s.end_stop_stiffness.is_some()),
+            "end_stop_damping" => (self.end_stop_damping.is_some(), s.end_stop_damping.is_some()),
             _ => return None,
         };
         Some(if in_entry {
@@ -251,16 +238,8 @@ pub struct Entry {
 impl fmt::Display for Entry {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.id {
-            Some(id) => write!(
-                f,
-                "in the [[{}]] entry with id = {} (index {} counting from 0)",
-                self.table, id, self.index
-            ),
-            None => write!(
-                f,
-                "in the [[{}]] entry at index {} counting from 0 (it has no valid id)",
-                self.table, self.index
-            ),
+            Some(id) => write!(f, "in the [[{}]] entry with id = {} (index {} counting from 0)", self.table, id, self.index),
+            None => write!(f, "in the [[{}]] entry at index {} counting from 0 (it has no valid id)", self.table, self.index),
         }
     }
 }
@@ -379,8 +358,7 @@ impl ConfigFileError {
             ConfigFileError::Io { path, .. } => path,
             ConfigFileError::Syntax(p) | ConfigFileError::Schema(p) => &p.origin,
             ConfigFileError::Invalid(i) => &i.origin,
-            ConfigFileError::TooManyStruts { origin, .. }
-            | ConfigFileError::TooManyCmgs { origin, .. } => origin,
+            ConfigFileError::TooManyStruts { origin, .. } | ConfigFileError::TooManyCmgs { origin, .. } => origin,
         }
     }
 
@@ -405,22 +383,12 @@ impl fmt::Display for ConfigFileError {
             ConfigFileError::Syntax(p) => write!(f, "{p}"),
             ConfigFileError::Schema(p) => write!(f, "{p}"),
             ConfigFileError::Invalid(i) => write!(f, "{i}"),
-            ConfigFileError::TooManyStruts {
-                origin,
-                count,
-                limit,
-            } => write!(
-                f,
-                "{origin}: struts = {count} [[struts]] entries: a platform holds at most {limit} struts"
-            ),
-            ConfigFileError::TooManyCmgs {
-                origin,
-                count,
-                limit,
-            } => write!(
-                f,
-                "{origin}: cmgs = {count} [[cmgs]] entries: the cluster has exactly {limit} CMGs"
-            ),
+            ConfigFileError::TooManyStruts { origin, count, limit } => {
+                write!(f, "{origin}: struts = {count} [[struts]] entries: a platform holds at most {limit} struts")
+            }
+            ConfigFileError::TooManyCmgs { origin, count, limit } => {
+                write!(f, "{origin}: cmgs = {count} [[cmgs]] entries: the cluster has exactly {limit} CMGs")
+            }
         }
     }
 }
@@ -448,9 +416,7 @@ struct Hit {
 }
 
 fn bare_key(k: &str) -> bool {
-    !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 fn format_path(path: &[Seg]) -> String {
@@ -491,22 +457,14 @@ fn value_text(text: &str, v: &toml::Spanned<DeValue<'_>>) -> Option<String> {
 
 /// Finds the deepest node whose key or value span satisfies `pred` (tables of
 /// arrays of tables have the span of their header, so every child is searched).
-fn find<'a>(
-    table: &'a DeTable<'a>,
-    text: &str,
-    pred: &dyn Fn(&std::ops::Range<usize>) -> bool,
-    path: &mut Vec<Seg>,
-) -> Option<Hit> {
+fn find<'a>(table: &'a DeTable<'a>, text: &str, pred: &dyn Fn(&std::ops::Range<usize>) -> bool, path: &mut Vec<Seg>) -> Option<Hit> {
     for (k, v) in table.iter() {
         path.push(Seg::Key(k.get_ref().to_string()));
         if let Some(hit) = find_value(v, text, pred, path) {
             return Some(hit);
         }
         if pred(&k.span()) {
-            return Some(Hit {
-                path: path.clone(),
-                value: value_text(text, v),
-            });
+            return Some(Hit { path: path.clone(), value: value_text(text, v) });
         }
         path.pop();
     }
@@ -537,10 +495,7 @@ fn find_value<'a>(
         _ => {}
     }
     if pred(&v.span()) {
-        return Some(Hit {
-            path: path.clone(),
-            value: value_text(text, v),
-        });
+        return Some(Hit { path: path.clone(), value: value_text(text, v) });
     }
     None
 }
@@ -559,11 +514,7 @@ fn entry_of(root: &DeTable<'_>, path: &[Seg]) -> Option<Entry> {
         .and_then(|e| e.get_ref().get("id"))
         .and_then(|id| id.get_ref().as_integer())
         .and_then(|i| i64::from_str_radix(i.as_str(), i.radix()).ok());
-    Some(Entry {
-        table: table.clone(),
-        index: *index,
-        id,
-    })
+    Some(Entry { table: table.clone(), index: *index, id })
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -607,15 +558,11 @@ fn toml_problem(origin: &str, text: &str, root: &DeTable<'_>, e: &toml::de::Erro
     }
 
     let hit = if root_missing {
-        Some(Hit {
-            path: Vec::new(),
-            value: None,
-        })
+        Some(Hit { path: Vec::new(), value: None })
     } else {
         let exact = |r: &std::ops::Range<usize>| *r == span;
         let within = |r: &std::ops::Range<usize>| r.contains(&span.start);
-        find(root, text, &exact, &mut Vec::new())
-            .or_else(|| find(root, text, &within, &mut Vec::new()))
+        find(root, text, &exact, &mut Vec::new()).or_else(|| find(root, text, &within, &mut Vec::new()))
     };
     if let Some(mut hit) = hit {
         problem.entry = entry_of(root, &hit.path);
@@ -637,10 +584,7 @@ fn toml_problem(origin: &str, text: &str, root: &DeTable<'_>, e: &toml::de::Erro
 /// (struts and CMGs sorted by id). The messages name the file as `path` displays.
 pub fn load_config(path: &Path) -> Result<VipConfig, ConfigFileError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io {
-        path: origin.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Io { path: origin.clone(), source })?;
     parse_config(&text, &origin)
 }
 
@@ -651,44 +595,25 @@ pub fn parse_config(text: &str, origin: &str) -> Result<VipConfig, ConfigFileErr
         Ok(doc) => doc,
         Err(e) => {
             let (partial, _) = DeTable::parse_recoverable(text);
-            return Err(ConfigFileError::Syntax(Box::new(toml_problem(
-                origin,
-                text,
-                partial.get_ref(),
-                &e,
-            ))));
+            return Err(ConfigFileError::Syntax(Box::new(toml_problem(origin, text, partial.get_ref(), &e))));
         }
     };
-    let file: FileConfig = toml::from_str(text).map_err(|e| {
-        ConfigFileError::Schema(Box::new(toml_problem(origin, text, doc.get_ref(), &e)))
-    })?;
+    let file: FileConfig =
+        toml::from_str(text).map_err(|e| ConfigFileError::Schema(Box::new(toml_problem(origin, text, doc.get_ref(), &e))))?;
     build(&file, origin)
 }
 
 fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> {
     if file.struts.len() > MAX_STRUTS {
-        return Err(ConfigFileError::TooManyStruts {
-            origin: origin.to_owned(),
-            count: file.struts.len(),
-            limit: MAX_STRUTS,
-        });
+        return Err(ConfigFileError::TooManyStruts { origin: origin.to_owned(), count: file.struts.len(), limit: MAX_STRUTS });
     }
     if file.cmgs.len() > NUM_CMGS {
-        return Err(ConfigFileError::TooManyCmgs {
-            origin: origin.to_owned(),
-            count: file.cmgs.len(),
-            limit: NUM_CMGS,
-        });
+        return Err(ConfigFileError::TooManyCmgs { origin: origin.to_owned(), count: file.cmgs.len(), limit: NUM_CMGS });
     }
 
     let mut struts = heapless::Vec::<StrutConfig, MAX_STRUTS>::new();
     for e in &file.struts {
-        let s = StrutConfig {
-            id: e.id,
-            q_bus_m: vector(&e.q),
-            p_up_m: vector(&e.p),
-            params: e.params(&file.strut),
-        };
+        let s = StrutConfig { id: e.id, q_bus_m: vector(&e.q), p_up_m: vector(&e.p), params: e.params(&file.strut) };
         struts.push(s).map_err(|_| ConfigFileError::TooManyStruts {
             origin: origin.to_owned(),
             count: file.struts.len(),
@@ -715,11 +640,7 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
         ConfigFileError::Invalid(Box::new(InvalidConfig {
             origin: origin.to_owned(),
             error: ConfigError {
-                key: Key {
-                    table: "cmgs",
-                    index: None,
-                    name: "id",
-                },
+                key: Key { table: "cmgs", index: None, name: "" },
                 value: Value::Integer(i64::try_from(n_cmgs).unwrap_or(i64::MAX)),
                 reason: Reason::CmgCount,
             },
@@ -732,15 +653,9 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
     let k = &file.controller;
     let s = &file.sensors;
     let mut config = VipConfig {
-        bus: RigidBodyConfig {
-            mass_kg: file.bus.mass,
-            inertia_kg_m2: matrix(&file.bus.inertia),
-        },
+        bus: RigidBodyConfig { mass_kg: file.bus.mass, inertia_kg_m2: matrix(&file.bus.inertia) },
         up: UpPlatformConfig {
-            body: RigidBodyConfig {
-                mass_kg: file.up_platform.mass,
-                inertia_kg_m2: matrix(&file.up_platform.inertia),
-            },
+            body: RigidBodyConfig { mass_kg: file.up_platform.mass, inertia_kg_m2: matrix(&file.up_platform.inertia) },
             position_bus_m: vector(&file.up_platform.position),
         },
         struts,
@@ -769,9 +684,7 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
         },
     };
 
-    config
-        .validate()
-        .map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
+    config.validate().map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
     config.sort_by_id();
     Ok(config)
 }
@@ -788,48 +701,28 @@ fn invalid(file: &FileConfig, origin: &str, mut error: ConfigError) -> InvalidCo
             "cmgs" => file.cmgs.get(index).map(|g| i64::from(g.id)),
             _ => None,
         };
-        let e = Entry {
-            table: error.key.table.to_owned(),
-            index,
-            id,
-        };
+        let e = Entry { table: error.key.table.to_owned(), index, id };
         if error.key.table == "struts" {
-            let source = file
-                .struts
-                .get(index)
-                .and_then(|s| s.source_of(&file.strut, error.key.name));
+            let source = file.struts.get(index).and_then(|s| s.source_of(&file.strut, error.key.name));
             match source {
                 Some(ParamSource::Shared) => {
                     note = Some(format!(
                         "the shared [strut] value, which the [[struts]] entry with id = {} (index {index} counting from 0) does not override",
                         id.unwrap_or_default()
                     ));
-                    error.key = Key {
-                        table: "strut",
-                        index: None,
-                        name: error.key.name,
-                    };
+                    error.key = Key { table: "strut", index: None, name: error.key.name };
                 }
                 Some(ParamSource::Derived) => {
                     note = Some(format!(
-                        "the default StrutParams::with_derived_defaults derives from the required [strut] keys (the key is absent from [strut] and from the [[struts]] entry with id = {} (index {index} counting from 0)); set it explicitly",
+                        "the default StrutParams::default_* functions derive from the required [strut] keys (the key is absent from [strut] and from the [[struts]] entry with id = {} (index {index} counting from 0)); set it explicitly",
                         id.unwrap_or_default()
                     ));
-                    error.key = Key {
-                        table: "strut",
-                        index: None,
-                        name: error.key.name,
-                    };
+                    error.key = Key { table: "strut", index: None, name: error.key.name };
                 }
                 Some(ParamSource::Entry) | None => {}
             }
         }
         entry = Some(e);
     }
-    InvalidConfig {
-        origin: origin.to_owned(),
-        error,
-        entry,
-        note,
-    }
+    InvalidConfig { origin: origin.to_owned(), error, entry, note }
 }

@@ -23,15 +23,10 @@ fn kind_name<S: serde::Serializer>(k: &FailureKind, s: S) -> Result<S::Ok, S::Er
 impl FromStr for FailureSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (kind, strut) = s
-            .split_once(':')
-            .ok_or_else(|| format!("`{s}`: expected KIND:STRUT, e.g. fractured:1 or stuck:3"))?;
-        let kind = FailureKind::parse(kind).ok_or_else(|| {
-            format!("`{s}`: unknown failure kind `{kind}` (expected `fractured` or `stuck`)")
-        })?;
-        let strut = strut.parse::<u8>().map_err(|_| {
-            format!("`{s}`: strut `{strut}` is not a strut id (a whole number from 1)")
-        })?;
+        let (kind, strut) = s.split_once(':').ok_or_else(|| format!("`{s}`: expected KIND:STRUT, e.g. fractured:1 or stuck:3"))?;
+        let kind =
+            FailureKind::parse(kind).ok_or_else(|| format!("`{s}`: unknown failure kind `{kind}` (expected `fractured` or `stuck`)"))?;
+        let strut = strut.parse::<u8>().map_err(|_| format!("`{s}`: strut `{strut}` is not a strut id (a whole number from 1)"))?;
         Ok(Self { strut, kind })
     }
 }
@@ -46,16 +41,10 @@ impl fmt::Display for FailureSpec {
 pub fn check_failures(failures: &[FailureSpec], n_struts: usize) -> Result<(), String> {
     for (i, f) in failures.iter().enumerate() {
         if f.strut == 0 || usize::from(f.strut) > n_struts {
-            return Err(format!(
-                "--fail {f}: strut {} does not exist; the platform has struts 1 to {n_struts}",
-                f.strut
-            ));
+            return Err(format!("--fail {f}: strut {} does not exist; the platform has struts 1 to {n_struts}", f.strut));
         }
         if let Some(prev) = failures.iter().take(i).find(|p| p.strut == f.strut) {
-            return Err(format!(
-                "--fail {f}: strut {} is already given as {prev}; a strut fails at most once",
-                f.strut
-            ));
+            return Err(format!("--fail {f}: strut {} is already given as {prev}; a strut fails at most once", f.strut));
         }
     }
     Ok(())

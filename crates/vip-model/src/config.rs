@@ -10,6 +10,10 @@
 //! holds every physical check, so an onboard build that fills the struct by other means
 //! gets the same guarantees. A [`ConfigError`] names the key, the value and the reason.
 
+// Validation runs once, at start-up: the size of the error value does not matter,
+// and a self-contained error (key, value, reason) needs no heap.
+#![allow(clippy::result_large_err)]
+
 use core::fmt;
 
 use heapless::Vec;
@@ -65,21 +69,23 @@ pub struct StrutParams {
 }
 
 impl StrutParams {
-    /// Defaults for the optional keys, derived from the required ones: the actuator
-    /// saturates at the force of a full stroke; the end stop is a hundred times
-    /// stiffer than the strut (a hard stop whose contact frequency, about 10x the
-    /// axial mode, an RK4 step of 0.5 ms still resolves) with the same damping ratio.
-    pub fn with_derived_defaults(mut self) -> Self {
-        if self.actuator_force_limit_n == 0.0 {
-            self.actuator_force_limit_n = self.stiffness_n_m * self.stroke_limit_m;
-        }
-        if self.end_stop_stiffness_n_m == 0.0 {
-            self.end_stop_stiffness_n_m = 100.0 * self.stiffness_n_m;
-        }
-        if self.end_stop_damping_n_s_m == 0.0 {
-            self.end_stop_damping_n_s_m = 10.0 * self.damping_n_s_m;
-        }
-        self
+    /// Default of the optional `actuator_force_limit`: the force of a full stroke,
+    /// `k * stroke_limit`, N.
+    pub fn default_actuator_force_limit_n(&self) -> f64 {
+        self.stiffness_n_m * self.stroke_limit_m
+    }
+
+    /// Default of the optional `end_stop_stiffness`: a hundred times the strut's, a
+    /// hard stop whose contact frequency (about 10x the axial mode) an RK4 step of
+    /// 0.5 ms still resolves, N/m.
+    pub fn default_end_stop_stiffness_n_m(&self) -> f64 {
+        100.0 * self.stiffness_n_m
+    }
+
+    /// Default of the optional `end_stop_damping`: ten times the strut's, the same
+    /// damping ratio on the ten-times-faster contact mode, N s/m.
+    pub fn default_end_stop_damping_n_s_m(&self) -> f64 {
+        10.0 * self.damping_n_s_m
     }
 }
 
@@ -186,15 +192,17 @@ pub struct Key {
     pub table: &'static str,
     /// Entry of an array of tables (0-based), if any.
     pub index: Option<usize>,
-    /// Key in the table.
+    /// Key in the table; empty when the whole table or array is meant.
     pub name: &'static str,
 }
 
 impl fmt::Display for Key {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.index {
-            Some(i) => write!(f, "{}[{}].{}", self.table, i, self.name),
-            None => write!(f, "{}.{}", self.table, self.name),
+        match (self.index, self.name.is_empty()) {
+            (Some(i), false) => write!(f, "{}[{}].{}", self.table, i, self.name),
+            (Some(i), true) => write!(f, "{}[{}]", self.table, i),
+            (None, false) => write!(f, "{}.{}", self.table, self.name),
+            (None, true) => write!(f, "{}", self.table),
         }
     }
 }
@@ -274,6 +282,11 @@ pub enum Reason {
     },
     /// An id outside 1..=n.
     IdOutOfRange,
+    /// A strut dimension not shorter than the strut's natural length.
+    LongerThanStrut {
+        /// The strut's natural length, m.
+        length_m: f64,
+    },
     /// Fewer than six or more than eight struts.
     StrutCount,
     /// Not exactly four CMGs.
@@ -302,36 +315,34 @@ impl fmt::Display for Reason {
             Reason::NotPositive => write!(f, "must be greater than zero"),
             Reason::Negative => write!(f, "must not be negative"),
             Reason::NotSymmetric => write!(f, "the inertia tensor must be symmetric"),
-            Reason::NotPositiveDefinite { min_moment } => write!(
-                f,
-                "the inertia tensor must be positive definite (smallest principal moment {min_moment:e} kg m^2)"
-            ),
+            Reason::NotPositiveDefinite { min_moment } => {
+                write!(f, "the inertia tensor must be positive definite (smallest principal moment {min_moment:e} kg m^2)")
+            }
             Reason::TriangleInequality { moments } => write!(
                 f,
                 "principal moments {:.6e}, {:.6e}, {:.6e} kg m^2 violate the triangle inequality I1 + I2 >= I3: no physical body has them",
                 moments[0], moments[1], moments[2]
             ),
-            Reason::ZeroLengthStrut => write!(
-                f,
-                "the strut has zero length at the reference pose (its down joint q and up joint p coincide)"
-            ),
+            Reason::ZeroLengthStrut => {
+                write!(f, "the strut has zero length at the reference pose (its down joint q and up joint p coincide)")
+            }
             Reason::CoincidentStruts { other } => {
                 write!(f, "the strut coincides with strut {other} (same two joints)")
             }
             Reason::SingularJacobian { condition } => write!(
                 f,
-                "the struts cannot hold the up platform: the strut Jacobian is singular (smallest/largest singular value {condition:e})"
+                "the struts cannot hold the up platform: the strut Jacobian is singular (smallest/largest singular value {condition:e}; the value is the number of struts)"
             ),
             Reason::DuplicateId => write!(f, "this id is used by more than one entry"),
-            Reason::MissingId { id } => write!(f, "ids must run 1..=n without gaps; id {id} is missing"),
+            Reason::MissingId { id } => write!(f, "ids must run 1..=n without gaps: this id is above n and id {id} is missing"),
             Reason::IdOutOfRange => write!(f, "ids must run 1..=n, n the number of entries"),
-            Reason::StrutCount => write!(f, "a platform needs 6 to 8 struts"),
+            Reason::LongerThanStrut { length_m } => write!(f, "must be shorter than the strut's natural length {length_m} m"),
+            Reason::StrutCount => write!(f, "a platform needs 6 to 8 struts (the value is the number of [[struts]] entries)"),
             Reason::CmgCount => write!(f, "the cluster needs exactly 4 CMGs"),
             Reason::NotUnit { norm } => write!(f, "must be a unit vector (norm {norm})"),
-            Reason::NotNormalToGimbal { cosine } => write!(
-                f,
-                "must be normal to the gimbal axis (cosine of the angle between them {cosine})"
-            ),
+            Reason::NotNormalToGimbal { cosine } => {
+                write!(f, "must be normal to the gimbal axis (cosine of the angle between them {cosine})")
+            }
             Reason::NotADivisorOf { base_hz } => {
                 write!(f, "must divide the {base_hz} Hz base rate a whole number of times")
             }
@@ -385,11 +396,7 @@ fn vec_value(v: &Vector3<f64>) -> Value {
 }
 
 fn mat_value(m: &Matrix3<f64>) -> Value {
-    Value::Matrix([
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ])
+    Value::Matrix([[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]])
 }
 
 /// Checks a number is finite and, per `sign`, positive or non-negative.
@@ -413,11 +420,7 @@ fn check_scalar(table: &'static str, index: Option<usize>, name: &'static str, x
 }
 
 fn check_vector(table: &'static str, index: Option<usize>, name: &'static str, x: &Vector3<f64>) -> Result<(), ConfigError> {
-    if x.iter().all(|c| c.is_finite()) {
-        Ok(())
-    } else {
-        Err(err(table, index, name, vec_value(x), Reason::NotFinite))
-    }
+    if x.iter().all(|c| c.is_finite()) { Ok(()) } else { Err(err(table, index, name, vec_value(x), Reason::NotFinite)) }
 }
 
 fn check_unit(table: &'static str, index: Option<usize>, name: &'static str, x: &Vector3<f64>) -> Result<(), ConfigError> {
@@ -472,23 +475,22 @@ fn check_strut_params(index: Option<usize>, p: &StrutParams) -> Result<(), Confi
 fn check_ids(table: &'static str, ids: impl Iterator<Item = u8> + Clone, n: usize) -> Result<(), ConfigError> {
     let mut seen = [false; 256];
     for (i, id) in ids.clone().enumerate() {
-        let idx = usize::from(id);
-        if id == 0 || idx > n {
+        let slot = seen.get_mut(usize::from(id));
+        if id == 0 {
             return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::IdOutOfRange));
         }
-        if let Some(s) = seen.get_mut(idx) {
-            if *s {
-                return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::DuplicateId));
-            }
-            *s = true;
+        match slot {
+            Some(true) => return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::DuplicateId)),
+            Some(s) => *s = true,
+            None => {}
         }
     }
-    // With n entries in 1..=n and no duplicates, none can be missing; kept for a
-    // clear message should the two rules ever be relaxed.
-    for id in 1..=n {
-        if !seen.get(id).copied().unwrap_or(false) {
-            let id = u8::try_from(id).unwrap_or(u8::MAX);
-            return Err(err(table, None, "id", Value::Integer(i64::from(id)), Reason::MissingId { id }));
+    // Distinct ids from 1: one above n means one in 1..=n is missing; name it.
+    for (i, id) in ids.enumerate() {
+        if usize::from(id) > n {
+            let missing = (1..=n).find(|&k| !seen.get(k).copied().unwrap_or(false)).unwrap_or(n);
+            let missing = u8::try_from(missing).unwrap_or(u8::MAX);
+            return Err(err(table, Some(i), "id", Value::Integer(i64::from(id)), Reason::MissingId { id: missing }));
         }
     }
     Ok(())
@@ -536,7 +538,7 @@ impl VipConfig {
         let n = self.struts.len();
         if !(MIN_STRUTS..=MAX_STRUTS).contains(&n) {
             let count = i64::try_from(n).unwrap_or(i64::MAX);
-            return Err(err("struts", None, "id", Value::Integer(count), Reason::StrutCount));
+            return Err(err("struts", None, "", Value::Integer(count), Reason::StrutCount));
         }
         check_ids("struts", self.struts.iter().map(|s| s.id), n)?;
         for (i, s) in self.struts.iter().enumerate() {
@@ -546,6 +548,17 @@ impl VipConfig {
             let len = self.natural_length_m(s);
             if len < tolerance::MIN_STRUT_LENGTH_M {
                 return Err(err("struts", Some(i), "p", vec_value(&s.p_up_m), Reason::ZeroLengthStrut));
+            }
+            // A part's centre beyond the far joint, or a stroke as long as the strut,
+            // is no strut at all.
+            for (name, x) in [
+                ("stroke_limit", s.params.stroke_limit_m),
+                ("upper_length", s.params.upper_length_m),
+                ("lower_length", s.params.lower_length_m),
+            ] {
+                if x >= len {
+                    return Err(err("struts", Some(i), name, Value::Scalar(x), Reason::LongerThanStrut { length_m: len }));
+                }
             }
             for o in self.struts.iter().take(i) {
                 let same_q = (o.q_bus_m - s.q_bus_m).norm() < tolerance::COINCIDENT_M;
@@ -558,7 +571,7 @@ impl VipConfig {
         let condition = self.jacobian_condition();
         if condition < tolerance::JACOBIAN_CONDITION {
             let count = i64::try_from(n).unwrap_or(i64::MAX);
-            return Err(err("struts", None, "p", Value::Integer(count), Reason::SingularJacobian { condition }));
+            return Err(err("struts", None, "", Value::Integer(count), Reason::SingularJacobian { condition }));
         }
 
         let c = &self.cmg;
@@ -574,7 +587,13 @@ impl VipConfig {
             check_unit("cmgs", Some(i), "spin_axis_at_zero", &g.spin_axis_at_zero)?;
             let cosine = g.gimbal_axis.dot(&g.spin_axis_at_zero);
             if cosine.abs() > tolerance::NORMAL_COSINE {
-                return Err(err("cmgs", Some(i), "spin_axis_at_zero", vec_value(&g.spin_axis_at_zero), Reason::NotNormalToGimbal { cosine }));
+                return Err(err(
+                    "cmgs",
+                    Some(i),
+                    "spin_axis_at_zero",
+                    vec_value(&g.spin_axis_at_zero),
+                    Reason::NotNormalToGimbal { cosine },
+                ));
             }
             check_scalar("cmgs", Some(i), "rotor_speed_rpm", g.rotor_speed_rpm, Sign::NonNegative)?;
             check_scalar("cmgs", Some(i), "rotor_phase", g.rotor_phase_rad, Sign::Any)?;

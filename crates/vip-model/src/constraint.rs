@@ -27,7 +27,7 @@ use core::fmt;
 use heapless::Vec;
 
 use crate::consts::MAX_STRUTS;
-use crate::mass::MassMatrix;
+use crate::mass::MassSolve;
 use crate::state::GenVec;
 
 /// Baumgarte stabilisation gains.
@@ -42,9 +42,9 @@ pub struct Baumgarte {
 impl Baumgarte {
     /// Critically damped (`alpha = beta`) with `beta = 1/(10 h)`: the constraint error
     /// decays with a time constant of ten steps, slow enough that RK4 resolves it
-    /// (`beta h = 0.1`, far inside RK4's stability region) and fast against every
-    /// mode of the platform (at h = 0.5 ms, beta = 200 rad/s = 32 Hz, ... see
-    /// `docs/model.md` for the choice against the modes).
+    /// (`beta h = 0.1`, deep inside RK4's stability region) and fast against every mode
+    /// of the platform (at h = 0.5 ms, beta = 200 1/s against 91 rad/s for the highest
+    /// mode). See `docs/model.md`.
     pub fn for_step(h_s: f64) -> Self {
         let beta = 1.0 / (10.0 * h_s);
         Self { alpha: beta, beta }
@@ -99,23 +99,35 @@ pub const DEPENDENCE_TOLERANCE: f64 = 1e-10;
 pub type Rows = Vec<ConstraintRow, MAX_STRUTS>;
 
 /// A factorised Schur complement `S = J M^-1 J^T` with the columns `Y = M^-1 J^T`.
+/// Built in place ([`Schur::empty`], then [`Schur::factor`]): it is a kilobyte.
 struct Schur {
     n: usize,
-    y: [GenVec; MAX_STRUTS],
+    y: Vec<GenVec, MAX_STRUTS>,
     l: [[f64; MAX_STRUTS]; MAX_STRUTS],
 }
 
 impl Schur {
-    fn new(mass: &MassMatrix, rows: &Rows) -> Result<Self, ConstraintError> {
+    #[inline]
+    fn empty() -> Self {
+        Self { n: 0, y: Vec::new(), l: [[0.0; MAX_STRUTS]; MAX_STRUTS] }
+    }
+
+    // Triangular index loops read as the textbook algorithm; `!(x > tol)` also rejects NaN.
+    #[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+    #[inline]
+    fn factor<M: MassSolve + ?Sized>(&mut self, mass: &M, rows: &Rows) -> Result<(), ConstraintError> {
         let n = rows.len();
-        let mut y = [GenVec::zeros(); MAX_STRUTS];
-        for (yk, r) in y.iter_mut().zip(rows.iter()) {
-            *yk = mass.solve(&r.jacobian);
+        self.n = n;
+        let y = &mut self.y;
+        y.clear();
+        for r in rows {
+            // Capacity MAX_STRUTS, one per row: cannot overflow.
+            let _ = y.push(mass.solve(&r.jacobian));
         }
-        let mut l = [[0.0; MAX_STRUTS]; MAX_STRUTS];
+        let l = &mut self.l;
         let mut max_diag = 0.0f64;
         for (i, ri) in rows.iter().enumerate() {
-            for (j, yj) in y.iter().enumerate().take(i + 1) {
+            for (j, yj) in self.y.iter().enumerate().take(i + 1) {
                 if let Some(e) = l.get_mut(i).and_then(|r| r.get_mut(j)) {
                     *e = ri.jacobian.dot(yj);
                 }
@@ -144,10 +156,11 @@ impl Schur {
                 l[i][j] = s / d;
             }
         }
-        Ok(Self { n, y, l })
+        Ok(())
     }
 
     /// Solves `S x = b` in place.
+    #[allow(clippy::needless_range_loop)]
     fn solve(&self, b: &mut [f64; MAX_STRUTS]) {
         let n = self.n;
         for i in 0..n {
@@ -169,8 +182,8 @@ impl Schur {
 
 /// Solves the constrained equations for `v'` given the unconstrained acceleration
 /// `a0 = M^-1 Q`. Returns `v'` and the multipliers (by row).
-pub fn constrained_acceleration(
-    mass: &MassMatrix,
+pub fn constrained_acceleration<M: MassSolve + ?Sized>(
+    mass: &M,
     rows: &Rows,
     a0: &GenVec,
     v: &GenVec,
@@ -180,7 +193,8 @@ pub fn constrained_acceleration(
     if rows.is_empty() {
         return Ok((*a0, lambda));
     }
-    let schur = Schur::new(mass, rows)?;
+    let mut schur = Schur::empty();
+    schur.factor(mass, rows)?;
     for (lk, r) in lambda.iter_mut().zip(rows.iter()) {
         let jv = r.jacobian.dot(v);
         let rhs = r.gamma - 2.0 * gains.alpha * jv - gains.beta * gains.beta * r.phi;
@@ -188,7 +202,7 @@ pub fn constrained_acceleration(
     }
     schur.solve(&mut lambda);
     let mut acc = *a0;
-    for (yk, lk) in schur.y.iter().zip(lambda.iter()).take(rows.len()) {
+    for (yk, lk) in schur.y.iter().zip(lambda.iter()) {
         acc -= yk * *lk;
     }
     Ok((acc, lambda))
@@ -196,18 +210,19 @@ pub fn constrained_acceleration(
 
 /// The plastic-impact projection `v+ = v - M^-1 J^T S^-1 J v`: removes every velocity
 /// component that changes a stuck strut's length.
-pub fn project_velocity(mass: &MassMatrix, rows: &Rows, v: &GenVec) -> Result<GenVec, ConstraintError> {
+pub fn project_velocity<M: MassSolve + ?Sized>(mass: &M, rows: &Rows, v: &GenVec) -> Result<GenVec, ConstraintError> {
     if rows.is_empty() {
         return Ok(*v);
     }
-    let schur = Schur::new(mass, rows)?;
+    let mut schur = Schur::empty();
+    schur.factor(mass, rows)?;
     let mut mu = [0.0; MAX_STRUTS];
     for (m, r) in mu.iter_mut().zip(rows.iter()) {
         *m = r.jacobian.dot(v);
     }
     schur.solve(&mut mu);
     let mut out = *v;
-    for (yk, m) in schur.y.iter().zip(mu.iter()).take(rows.len()) {
+    for (yk, m) in schur.y.iter().zip(mu.iter()) {
         out -= yk * *m;
     }
     Ok(out)

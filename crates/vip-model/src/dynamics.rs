@@ -17,14 +17,15 @@
 
 use core::fmt;
 
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::config::VipConfig;
 use crate::constraint::{self, Baumgarte, ConstraintError, ConstraintRow, Rows};
 use crate::consts::MAX_STRUTS;
 use crate::failure::StrutStatus;
-use crate::kinematics::{BodyFrame, StrutKinematics, row_along, skew, strut_kinematics};
-use crate::mass::{MassMat, MassMatrix, NotPositiveDefinite};
+use crate::kinematics::{BodyFrame, StrutKinematics, mul3, row_along, strut_kinematics, tr_mul3};
+use crate::lanes::{self, X};
+use crate::mass::{BodyInverse, Ldl, MassMat, MassSolve, NotPositiveDefinite, StrutMassSums};
 use crate::state::{BodyRate, GenVec, PlantRate, PlantState, quaternion_rate};
 use crate::strut::{self, Strut, StrutModel};
 
@@ -127,23 +128,33 @@ pub struct PlantModel {
     pub strut_model: StrutModel,
     /// Stuck-strut stabilisation.
     pub baumgarte: Baumgarte,
-    inv_inertia_up: Matrix3<f64>,
-    inv_inertia_bus: Matrix3<f64>,
-}
-
-/// Loads and kinematics of every strut at one state, before the solve.
-struct Assembly {
-    bus: BodyFrame,
-    q: GenVec,
-    mass: MassMatrix,
-    rows: Rows,
-    struts: [StrutOutput; MAX_STRUTS],
+    bodies: BodyInverse,
+    lanes_small: lanes::Consts<{ lanes::N_SMALL }>,
+    lanes_all: lanes::Consts<MAX_STRUTS>,
 }
 
 /// Adds `x` to rows `at..at+3`.
+#[inline]
 fn add3(v: &mut GenVec, at: usize, x: &Vector3<f64>) {
     let mut r = v.fixed_rows_mut::<3>(at);
     r += x;
+}
+
+/// The mass matrix of one evaluation, as the solves use it.
+#[derive(Clone, Copy)]
+enum MassRef<'a> {
+    Bodies(&'a BodyInverse),
+    Full(&'a Ldl),
+}
+
+impl MassSolve for MassRef<'_> {
+    #[inline]
+    fn solve(&self, r: &GenVec) -> GenVec {
+        match self {
+            MassRef::Bodies(b) => b.solve(r),
+            MassRef::Full(f) => f.solve(r),
+        }
+    }
 }
 
 impl PlantModel {
@@ -151,11 +162,13 @@ impl PlantModel {
     pub fn new(cfg: &VipConfig, strut_model: StrutModel, baumgarte: Baumgarte) -> Self {
         let mut struts = heapless::Vec::new();
         for s in &cfg.struts {
-            let strut = Strut { id: s.id, q_bus_m: s.q_bus_m, p_up_m: s.p_up_m, natural_length_m: cfg.natural_length_m(s), params: s.params };
+            let strut =
+                Strut { id: s.id, q_bus_m: s.q_bus_m, p_up_m: s.p_up_m, natural_length_m: cfg.natural_length_m(s), params: s.params };
             // Same capacity as the configuration's strut list: cannot overflow.
             let _ = struts.push(strut);
         }
         let inv = |m: &Matrix3<f64>| m.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let (lanes_small, lanes_all) = (lanes::Consts::new(&struts), lanes::Consts::new(&struts));
         Self {
             struts,
             mass_up_kg: cfg.up.body.mass_kg,
@@ -165,8 +178,14 @@ impl PlantModel {
             up_position_bus_m: cfg.up.position_bus_m,
             strut_model,
             baumgarte,
-            inv_inertia_up: inv(&cfg.up.body.inertia_kg_m2),
-            inv_inertia_bus: inv(&cfg.bus.inertia_kg_m2),
+            bodies: BodyInverse {
+                inv_m_up: 1.0 / cfg.up.body.mass_kg,
+                inv_i_up: inv(&cfg.up.body.inertia_kg_m2),
+                inv_m_bus: 1.0 / cfg.bus.mass_kg,
+                inv_i_bus: inv(&cfg.bus.inertia_kg_m2),
+            },
+            lanes_small,
+            lanes_all,
         }
     }
 
@@ -186,99 +205,185 @@ impl PlantModel {
         Some(strut_kinematics(&BodyFrame::new(&state.up), &BodyFrame::new(&state.bus), &s.q_bus_m, &s.p_up_m))
     }
 
-    fn body_mass(&self) -> MassMatrix {
-        MassMatrix::Bodies { inv_m_up: 1.0 / self.mass_up_kg, inv_i_up: self.inv_inertia_up, inv_m_bus: 1.0 / self.mass_bus_kg, inv_i_bus: self.inv_inertia_bus }
-    }
-
     /// The dense generalised mass matrix in `state` (bodies plus, for two-piece
     /// struts, the parts of every strut that is not fractured).
     pub fn mass_matrix(&self, state: &PlantState, status: &[StrutStatus]) -> MassMat {
         let up = BodyFrame::new(&state.up);
         let bus = BodyFrame::new(&state.bus);
-        let mut m = self.mass_matrix_bodies();
-        if self.strut_model == StrutModel::TwoPiece {
-            for (i, s) in self.struts.iter().enumerate() {
-                if matches!(status.get(i), Some(StrutStatus::Fractured)) {
-                    continue;
-                }
-                let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
-                let ti = strut::two_piece_inertia(&s.params, &k, &Vector3::zeros(), &Vector3::zeros());
-                add_strut_mass(&mut m, &ti, &k, &up, &bus);
-            }
+        if self.strut_model != StrutModel::TwoPiece {
+            return self.mass_matrix_bodies();
         }
-        m
+        let mut sums = StrutMassSums::new();
+        let mut rows = Rows::new();
+        self.accumulate(&up, &bus, status, &Inputs::default(), &mut rows, Some(&mut sums), None);
+        self.finish_mass(&mut sums, &up, &bus);
+        sums.ldl.to_matrix()
     }
 
-    fn assemble(&self, state: &PlantState, status: &[StrutStatus], inputs: &Inputs) -> Result<Assembly, DynamicsError> {
-        let up = BodyFrame::new(&state.up);
-        let bus = BodyFrame::new(&state.bus);
-        let two_piece = self.strut_model == StrutModel::TwoPiece;
+    /// Sums every strut's loads into the generalised forces `Q` (returned), pushes
+    /// the stuck struts' constraint rows onto `rows`, gathers the two-piece parts'
+    /// inertia into `mass` (if given) and reports each strut into `outs` (if given;
+    /// a stuck strut's force is filled in after the solve).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn accumulate(
+        &self,
+        up: &BodyFrame,
+        bus: &BodyFrame,
+        status: &[StrutStatus],
+        inputs: &Inputs,
+        rows: &mut Rows,
+        mass: Option<&mut StrutMassSums>,
+        outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
+    ) -> GenVec {
+        let (f_up, m_up, f_bus, m_bus) = if self.struts.len() <= lanes::N_SMALL {
+            self.strut_loads(&self.lanes_small, up, bus, status, inputs, rows, mass, outs)
+        } else {
+            self.strut_loads(&self.lanes_all, up, bus, status, inputs, rows, mass, outs)
+        };
         let mut q = GenVec::zeros();
-        // Sums in e: forces and moments about each body's centre of mass.
-        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-        let mut dense = if two_piece { Some(self.mass_matrix_bodies()) } else { None };
-        let mut rows = Rows::new();
-        let mut outs = [StrutOutput::default(); MAX_STRUTS];
-        for (i, (s, out)) in self.struts.iter().zip(outs.iter_mut()).enumerate() {
-            let st = status.get(i).copied().unwrap_or_default();
-            let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
-            *out = StrutOutput { length_m: k.length_m, length_rate_m_s: k.length_rate_m_s, force_n: 0.0, end_stop_force_n: 0.0, status: st };
-            if st == StrutStatus::Fractured {
-                continue;
+        let gyro_up = up.omega_body.cross(&mul3(&self.inertia_up, &up.omega_body));
+        let gyro_bus = bus.omega_body.cross(&mul3(&self.inertia_bus, &bus.omega_body));
+        add3(&mut q, 0, &(f_up + mul3(&up.rotation, &inputs.force_up_n)));
+        add3(&mut q, 3, &(inputs.torque_up_nm - gyro_up + tr_mul3(&up.rotation, &m_up)));
+        add3(&mut q, 6, &(f_bus + mul3(&bus.rotation, &inputs.force_bus_n)));
+        add3(&mut q, 9, &(inputs.torque_bus_nm - gyro_bus + tr_mul3(&bus.rotation, &m_bus)));
+        q
+    }
+
+    /// The struts' part of [`PlantModel::accumulate`], on `N` lanes: the sums (e) of
+    /// the forces and moments on the up platform and on the bus.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn strut_loads<const N: usize>(
+        &self,
+        consts: &lanes::Consts<N>,
+        up: &BodyFrame,
+        bus: &BodyFrame,
+        status: &[StrutStatus],
+        inputs: &Inputs,
+        rows: &mut Rows,
+        mass: Option<&mut StrutMassSums>,
+        mut outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let two_piece = self.strut_model == StrutModel::TwoPiece;
+        let st: [StrutStatus; N] = core::array::from_fn(|i| status.get(i).copied().unwrap_or_default());
+        let actuator = X(core::array::from_fn(|i| inputs.strut_actuator_n.get(i).copied().unwrap_or(0.0)));
+        let detail = outs.is_some() || st.iter().any(|s| matches!(s, StrutStatus::Stuck { .. }));
+        let ev = lanes::eval(consts, up, bus, actuator, st.map(|s| s == StrutStatus::Healthy), two_piece, detail);
+        for (i, (s, &st)) in self.struts.iter().zip(st.iter()).enumerate() {
+            if let Some(d) = &ev.detail
+                && let Some(o) = outs.as_deref_mut().and_then(|o| o.get_mut(i))
+            {
+                let (force_n, end_stop_force_n) = if st == StrutStatus::Healthy { (d.force.lane(i), d.stop.lane(i)) } else { (0.0, 0.0) };
+                *o = StrutOutput {
+                    length_m: d.length.lane(i),
+                    length_rate_m_s: d.length_rate.lane(i),
+                    force_n,
+                    end_stop_force_n,
+                    status: st,
+                };
             }
-            let mut force_b = Vector3::zeros();
-            match st {
-                StrutStatus::Healthy => {
-                    let actuator = inputs.strut_actuator_n.get(i).copied().unwrap_or(0.0);
-                    let (f, stop) = strut::axial_force(s, &k, actuator);
-                    out.force_n = f;
-                    out.end_stop_force_n = stop;
-                    force_b -= k.dir * f;
-                }
-                StrutStatus::Stuck { length_m } => {
-                    let a_bias = strut::joint_bias_accel(&bus, &k.arm_q);
-                    let b_bias = strut::joint_bias_accel(&up, &k.arm_p);
+            match (st, &ev.detail) {
+                (StrutStatus::Fractured, _) => continue,
+                (StrutStatus::Stuck { length_m }, Some(d)) => {
+                    let (l_vec, l_vec_rate) = (d.l_vec.lane(i), d.l_vec_rate.lane(i));
+                    let a_bias = strut::joint_bias_accel(bus, &d.arm_q.lane(i));
+                    let b_bias = strut::joint_bias_accel(up, &d.arm_p.lane(i));
                     let row = ConstraintRow {
                         strut_index: i,
-                        jacobian: row_along(&up, &bus, &k.l_vec, &s.q_bus_m, &s.p_up_m),
-                        phi: 0.5 * (k.l_vec.norm_squared() - length_m * length_m),
-                        gamma: -(k.l_vec_rate.norm_squared() + k.l_vec.dot(&(b_bias - a_bias))),
-                        length_m: k.length_m,
+                        jacobian: row_along(up, bus, &l_vec, &s.q_bus_m, &s.p_up_m),
+                        phi: 0.5 * (l_vec.norm_squared() - length_m * length_m),
+                        gamma: -(l_vec_rate.norm_squared() + l_vec.dot(&(b_bias - a_bias))),
+                        length_m: d.length.lane(i),
                     };
                     // One row per strut, capacity MAX_STRUTS: cannot overflow.
                     let _ = rows.push(row);
                 }
-                StrutStatus::Fractured => {}
+                _ => {}
             }
-            let fr = strut::joint_friction(&s.params, &k, &up, &bus);
-            force_b += fr.force_up;
-            let mut force_a = -force_b;
-            let (mut tau_up, tau_bus) = (fr.torque_up, fr.torque_bus);
-            if let Some(m) = dense.as_mut() {
-                let a_bias = strut::joint_bias_accel(&bus, &k.arm_q);
-                let b_bias = strut::joint_bias_accel(&up, &k.arm_p);
-                let ti = strut::two_piece_inertia(&s.params, &k, &a_bias, &b_bias);
-                add_strut_mass(m, &ti, &k, &up, &bus);
-                force_a += ti.bias_a;
-                force_b += ti.bias_b;
-            }
-            f_up += force_b;
-            tau_up += k.arm_p.cross(&force_b);
-            m_up += tau_up;
-            f_bus += force_a;
-            m_bus += tau_bus + k.arm_q.cross(&force_a);
         }
-        let gyro_up = up.omega_body.cross(&(self.inertia_up * up.omega_body));
-        let gyro_bus = bus.omega_body.cross(&(self.inertia_bus * bus.omega_body));
-        add3(&mut q, 0, &(f_up + up.rotation * inputs.force_up_n));
-        add3(&mut q, 3, &(inputs.torque_up_nm - gyro_up + up.rotation.transpose() * m_up));
-        add3(&mut q, 6, &(f_bus + bus.rotation * inputs.force_bus_n));
-        add3(&mut q, 9, &(inputs.torque_bus_nm - gyro_bus + bus.rotation.transpose() * m_bus));
-        let mass = match dense {
-            Some(m) => MassMatrix::full(m)?,
-            None => self.body_mass(),
-        };
-        Ok(Assembly { bus, q, mass, rows, struts: outs })
+        // Lanes past the last strut repeat it and must not count.
+        let n = self.struts.len();
+        let mut active = st.map(|s| s != StrutStatus::Fractured);
+        for a in active.iter_mut().skip(n) {
+            *a = false;
+        }
+        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for (i, _) in active.iter().enumerate().filter(|(_, a)| **a) {
+            f_up += ev.force_b.lane(i);
+            m_up += ev.torque_up.lane(i);
+            f_bus += ev.force_a.lane(i);
+            m_bus += ev.torque_bus.lane(i);
+        }
+        if let (Some(m), Some(tp)) = (mass, ev.two_piece.as_ref()) {
+            lanes::add_mass(m, consts, tp, active);
+        }
+        (f_up, m_up, f_bus, m_bus)
+    }
+
+    /// Adds the bodies to the gathered strut inertia: the lower triangle of `M`.
+    #[inline]
+    fn finish_mass(&self, sums: &mut StrutMassSums, up: &BodyFrame, bus: &BodyFrame) {
+        sums.finish(self.mass_up_kg, &self.inertia_up, self.mass_bus_kg, &self.inertia_bus, &up.rotation, &bus.rotation);
+    }
+
+    /// Assembles and factorises `M` and `Q` in the two body frames, then hands the
+    /// factorised `M`, the constraint rows and `Q` to `f`. Nothing large is moved.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn with_system<R>(
+        &self,
+        up: &BodyFrame,
+        bus: &BodyFrame,
+        status: &[StrutStatus],
+        inputs: &Inputs,
+        mut outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
+        f: impl FnOnce(MassRef<'_>, &Rows, &GenVec, Option<&mut [StrutOutput; MAX_STRUTS]>) -> Result<R, DynamicsError>,
+    ) -> Result<R, DynamicsError> {
+        let mut rows = Rows::new();
+        match self.strut_model {
+            StrutModel::Massless => {
+                let q = self.accumulate(up, bus, status, inputs, &mut rows, None, outs.as_deref_mut());
+                f(MassRef::Bodies(&self.bodies), &rows, &q, outs)
+            }
+            StrutModel::TwoPiece => {
+                let mut sums = StrutMassSums::new();
+                let q = self.accumulate(up, bus, status, inputs, &mut rows, Some(&mut sums), outs.as_deref_mut());
+                self.finish_mass(&mut sums, up, bus);
+                sums.ldl.factor()?;
+                f(MassRef::Full(&sums.ldl), &rows, &q, outs)
+            }
+        }
+    }
+
+    /// `v'` in `state`, the multipliers of the stuck struts written into `outs`.
+    #[inline]
+    fn acceleration(
+        &self,
+        up: &BodyFrame,
+        bus: &BodyFrame,
+        state: &PlantState,
+        status: &[StrutStatus],
+        inputs: &Inputs,
+        outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
+    ) -> Result<GenVec, DynamicsError> {
+        let baumgarte = &self.baumgarte;
+        self.with_system(up, bus, status, inputs, outs, |mass, rows, q, outs| {
+            let a0 = mass.solve(q);
+            if rows.is_empty() {
+                return Ok(a0);
+            }
+            let (accel, lambda) = constraint::constrained_acceleration(&mass, rows, &a0, &state.velocity(), baumgarte)?;
+            if let Some(outs) = outs {
+                for (r, lk) in rows.iter().zip(lambda.iter()) {
+                    if let Some(o) = outs.get_mut(r.strut_index) {
+                        o.force_n = lk * r.length_m;
+                    }
+                }
+            }
+            Ok(accel)
+        })
     }
 
     fn mass_matrix_bodies(&self) -> MassMat {
@@ -295,54 +400,58 @@ impl PlantModel {
     /// The generalised forces `Q` (without constraint forces) in `state`: used by the
     /// linearisation.
     pub fn generalised_forces(&self, state: &PlantState, status: &[StrutStatus], inputs: &Inputs) -> Result<GenVec, DynamicsError> {
-        Ok(self.assemble(state, status, inputs)?.q)
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        Ok(self.accumulate(&up, &bus, status, inputs, &mut Rows::new(), None, None))
     }
 
     /// The stuck-strut constraint rows in `state`.
     pub fn constraint_rows(&self, state: &PlantState, status: &[StrutStatus]) -> Result<Rows, DynamicsError> {
-        Ok(self.assemble(state, status, &Inputs::default())?.rows)
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        let mut rows = Rows::new();
+        self.accumulate(&up, &bus, status, &Inputs::default(), &mut rows, None, None);
+        Ok(rows)
+    }
+
+    /// The time derivative of `state`, and nothing else: what the integrator needs.
+    /// Equal to the `rate` of [`PlantModel::evaluate`], without building the strut
+    /// reports and the bus wrench.
+    #[inline]
+    pub fn rate(&self, state: &PlantState, status: &[StrutStatus], inputs: &Inputs) -> Result<PlantRate, DynamicsError> {
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        let accel = self.acceleration(&up, &bus, state, status, inputs, None)?;
+        Ok(plant_rate(state, &accel))
+    }
+
+    /// [`PlantModel::rate`] written into `out` (on error `out` is left as it was).
+    #[inline]
+    pub fn rate_into(&self, state: &PlantState, status: &[StrutStatus], inputs: &Inputs, out: &mut PlantRate) -> Result<(), DynamicsError> {
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        let accel = self.acceleration(&up, &bus, state, status, inputs, None)?;
+        *out = plant_rate(state, &accel);
+        Ok(())
     }
 
     /// Evaluates the dynamics: the state derivative and what the struts do.
     pub fn evaluate(&self, state: &PlantState, status: &[StrutStatus], inputs: &Inputs) -> Result<Evaluation, DynamicsError> {
-        let asm = self.assemble(state, status, inputs)?;
-        let v = state.velocity();
-        let a0 = asm.mass.solve(&asm.q);
-        let (accel, lambda) = constraint::constrained_acceleration(&asm.mass, &asm.rows, &a0, &v, &self.baumgarte)?;
-        let mut struts = asm.struts;
-        for (r, lk) in asm.rows.iter().zip(lambda.iter()) {
-            if let Some(o) = struts.get_mut(r.strut_index) {
-                o.force_n = lk * r.length_m;
-            }
-        }
-        let part = |i: usize| Vector3::new(accel[i], accel[i + 1], accel[i + 2]);
-        let (acc_up, alpha_up, acc_bus, alpha_bus) = (part(0), part(3), part(6), part(9));
-        let rate = PlantRate {
-            up: BodyRate {
-                velocity_m_s: state.up.velocity_m_s,
-                acceleration_m_s2: acc_up,
-                attitude_rate: quaternion_rate(&state.up.attitude, &state.up.omega_rad_s),
-                angular_acceleration_rad_s2: alpha_up,
-            },
-            bus: BodyRate {
-                velocity_m_s: state.bus.velocity_m_s,
-                acceleration_m_s2: acc_bus,
-                attitude_rate: quaternion_rate(&state.bus.attitude, &state.bus.omega_rad_s),
-                angular_acceleration_rad_s2: alpha_bus,
-            },
-        };
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        let mut struts = [StrutOutput::default(); MAX_STRUTS];
+        let accel = self.acceleration(&up, &bus, state, status, inputs, Some(&mut struts))?;
+        let rate = plant_rate(state, &accel);
+        let (acc_bus, alpha_bus) = (rate.bus.acceleration_m_s2, rate.bus.angular_acceleration_rad_s2);
         // The struts' wrench on the bus follows from the bus's own equations, so it
         // includes constraint forces and the two-piece parts' inertia exactly.
-        let w = asm.bus.omega_body;
+        let w = bus.omega_body;
         let bus_torque_nm = self.inertia_bus * alpha_bus + w.cross(&(self.inertia_bus * w)) - inputs.torque_bus_nm;
-        let bus_force_n = asm.bus.rotation.transpose() * (acc_bus * self.mass_bus_kg) - inputs.force_bus_n;
+        let bus_force_n = bus.rotation.transpose() * (acc_bus * self.mass_bus_kg) - inputs.force_bus_n;
         Ok(Evaluation { rate, accel, struts, n_struts: self.struts.len(), bus_force_n, bus_torque_nm })
     }
 
     /// The plastic-impact velocity projection for the stuck struts of `status`.
     pub fn project_velocity(&self, state: &PlantState, status: &[StrutStatus]) -> Result<GenVec, DynamicsError> {
-        let asm = self.assemble(state, status, &Inputs::default())?;
-        Ok(constraint::project_velocity(&asm.mass, &asm.rows, &state.velocity())?)
+        let (up, bus) = (BodyFrame::new(&state.up), BodyFrame::new(&state.bus));
+        self.with_system(&up, &bus, status, &Inputs::default(), None, |mass, rows, _, _| {
+            Ok(constraint::project_velocity(&mass, rows, &state.velocity())?)
+        })
     }
 
     /// Total linear and angular momentum (about the inertial origin), e:
@@ -353,7 +462,10 @@ impl PlantModel {
         let p_up = up.velocity_m_s * self.mass_up_kg;
         let p_bus = bus.velocity_m_s * self.mass_bus_kg;
         let mut lin = p_up + p_bus;
-        let mut ang = up.position_m.cross(&p_up) + up.rotation * (self.inertia_up * up.omega_body) + bus.position_m.cross(&p_bus) + bus.rotation * (self.inertia_bus * bus.omega_body);
+        let mut ang = up.position_m.cross(&p_up)
+            + up.rotation * (self.inertia_up * up.omega_body)
+            + bus.position_m.cross(&p_bus)
+            + bus.rotation * (self.inertia_bus * bus.omega_body);
         if self.strut_model == StrutModel::TwoPiece {
             self.for_each_part(&up, &bus, status, |m, c, c_rate| {
                 lin += c_rate * m;
@@ -400,37 +512,276 @@ impl PlantModel {
     }
 }
 
-/// Adds a two-piece strut's endpoint mass to the generalised mass matrix through
-/// `a' = E_a [d'; omega_q]`, `b' = E_b [t'; omega_p]`, `E = [I, -A [r x]]`.
-fn add_strut_mass(m: &mut MassMat, ti: &strut::TwoPieceInertia, k: &StrutKinematics, up: &BodyFrame, bus: &BodyFrame) {
-    let s = &k.dir;
-    let bb = -(up.rotation * skew_of_body(up, &k.arm_p));
-    let ba = -(bus.rotation * skew_of_body(bus, &k.arm_q));
-    let n_aa = ti.m_aa.matrix(s);
-    let n_ab = ti.m_ab.matrix(s);
-    let n_bb = ti.m_bb.matrix(s);
-    let block = |e1: &Matrix3<f64>, n: &Matrix3<f64>, e2: &Matrix3<f64>| -> SMatrix<f64, 6, 6> {
-        let mut out = SMatrix::<f64, 6, 6>::zeros();
-        out.fixed_view_mut::<3, 3>(0, 0).copy_from(n);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(n * e2));
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(e1.transpose() * n));
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&(e1.transpose() * n * e2));
-        out
-    };
-    let uu = block(&bb, &n_bb, &bb);
-    let dd = block(&ba, &n_aa, &ba);
-    let ud = block(&bb, &n_ab, &ba);
-    let mut v = m.fixed_view_mut::<6, 6>(0, 0);
-    v += uu;
-    let mut v = m.fixed_view_mut::<6, 6>(6, 6);
-    v += dd;
-    let mut v = m.fixed_view_mut::<6, 6>(0, 6);
-    v += ud;
-    let mut v = m.fixed_view_mut::<6, 6>(6, 0);
-    v += ud.transpose();
+/// The state derivative for the generalised acceleration `accel`.
+#[inline]
+fn plant_rate(state: &PlantState, accel: &GenVec) -> PlantRate {
+    let part = |i: usize| Vector3::new(accel[i], accel[i + 1], accel[i + 2]);
+    PlantRate {
+        up: BodyRate {
+            velocity_m_s: state.up.velocity_m_s,
+            acceleration_m_s2: part(0),
+            attitude_rate: quaternion_rate(&state.up.attitude, &state.up.omega_rad_s),
+            angular_acceleration_rad_s2: part(3),
+        },
+        bus: BodyRate {
+            velocity_m_s: state.bus.velocity_m_s,
+            acceleration_m_s2: part(6),
+            attitude_rate: quaternion_rate(&state.bus.attitude, &state.bus.omega_rad_s),
+            angular_acceleration_rad_s2: part(9),
+        },
+    }
 }
 
-/// `[r_body x]` from a lever arm given in e.
-fn skew_of_body(frame: &BodyFrame, arm_e: &Vector3<f64>) -> Matrix3<f64> {
-    skew(&(frame.rotation.transpose() * arm_e))
+#[cfg(test)]
+mod tests {
+    use nalgebra::{SMatrix, UnitQuaternion};
+
+    use super::*;
+    use crate::kinematics::skew;
+
+    /// The direct product `E^T N E` of every strut, the way it was first written.
+    fn mass_by_products(model: &PlantModel, state: &PlantState) -> MassMat {
+        let up = BodyFrame::new(&state.up);
+        let bus = BodyFrame::new(&state.bus);
+        let mut m = model.mass_matrix_bodies();
+        for s in &model.struts {
+            let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
+            let ti = strut::two_piece_inertia(&s.params, &k, &Vector3::zeros(), &Vector3::zeros());
+            let bb = -(up.rotation * skew(&s.p_up_m));
+            let ba = -(bus.rotation * skew(&s.q_bus_m));
+            let block = |e1: &Matrix3<f64>, n: &Matrix3<f64>, e2: &Matrix3<f64>| -> SMatrix<f64, 6, 6> {
+                let mut out = SMatrix::<f64, 6, 6>::zeros();
+                out.fixed_view_mut::<3, 3>(0, 0).copy_from(n);
+                out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(n * e2));
+                out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(e1.transpose() * n));
+                out.fixed_view_mut::<3, 3>(3, 3).copy_from(&(e1.transpose() * n * e2));
+                out
+            };
+            let (n_aa, n_ab, n_bb) = (ti.m_aa.matrix(&k.dir), ti.m_ab.matrix(&k.dir), ti.m_bb.matrix(&k.dir));
+            let ud = block(&bb, &n_ab, &ba);
+            let mut v = m.fixed_view_mut::<6, 6>(0, 0);
+            v += block(&bb, &n_bb, &bb);
+            let mut v = m.fixed_view_mut::<6, 6>(6, 6);
+            v += block(&ba, &n_aa, &ba);
+            let mut v = m.fixed_view_mut::<6, 6>(0, 6);
+            v += ud;
+            let mut v = m.fixed_view_mut::<6, 6>(6, 0);
+            v += ud.transpose();
+        }
+        m
+    }
+
+    /// The reference platform (`config/vip-reference.toml`), built by hand.
+    fn reference() -> VipConfig {
+        use crate::config::*;
+        let v = Vector3::new;
+        let params = StrutParams {
+            stiffness_n_m: 1e5,
+            damping_n_s_m: 200.0,
+            upper_mass_kg: 0.3,
+            lower_mass_kg: 0.5,
+            upper_length_m: 0.14,
+            lower_length_m: 0.14,
+            spherical_joint_friction_nms: 0.01,
+            universal_joint_friction_nms: 0.01,
+            stroke_limit_m: 0.01,
+            actuator_force_limit_n: 1e3,
+            end_stop_stiffness_n_m: 1e7,
+            end_stop_damping_n_s_m: 2e3,
+        };
+        let qs = [
+            (0.281908, 0.102606),
+            (-0.052094, 0.295442),
+            (-0.229813, 0.192836),
+            (-0.229813, -0.192836),
+            (-0.052094, -0.295442),
+            (0.281908, -0.102606),
+        ];
+        let ps = [
+            (0.153209, 0.128558),
+            (0.034730, 0.196962),
+            (-0.187939, 0.068404),
+            (-0.187939, -0.068404),
+            (0.034730, -0.196962),
+            (0.153209, -0.128558),
+        ];
+        let mut struts = heapless::Vec::new();
+        for (i, (q, p)) in qs.iter().zip(ps.iter()).enumerate() {
+            let s = StrutConfig { id: i as u8 + 1, q_bus_m: v(q.0, q.1, 0.8), p_up_m: v(p.0, p.1, -0.1), params };
+            assert!(struts.push(s).is_ok());
+        }
+        let cmg = CmgConfig {
+            id: 1,
+            position_up_m: v(0.15, 0.0, 0.0),
+            gimbal_axis: v(0.816497, 0.0, 0.577350),
+            spin_axis_at_zero: v(0.0, 1.0, 0.0),
+            rotor_speed_rpm: 6000.0,
+            rotor_phase_rad: 0.0,
+        };
+        let mut cmgs = [cmg; 4];
+        for (i, c) in cmgs.iter_mut().enumerate() {
+            c.id = i as u8 + 1;
+        }
+        VipConfig {
+            bus: RigidBodyConfig { mass_kg: 1200.0, inertia_kg_m2: Matrix3::from_diagonal(&v(900.0, 800.0, 600.0)) },
+            up: UpPlatformConfig {
+                body: RigidBodyConfig { mass_kg: 60.0, inertia_kg_m2: Matrix3::from_diagonal(&v(2.4, 2.4, 3.6)) },
+                position_bus_m: v(0.0, 0.0, 1.15),
+            },
+            struts,
+            cmg: CmgClusterConfig {
+                rotor_momentum_nms: 20.0,
+                gimbal_rate_limit_rad_s: 1.5,
+                gimbal_time_constant_s: 0.01,
+                static_imbalance_kg_m: 2e-6,
+                dynamic_imbalance_kg_m2: 1e-7,
+                cmgs,
+            },
+            controller: ControllerConfig { bandwidth_hz: 0.08, damping_ratio: 0.7, rate_hz: 100.0, fdi_rate_hz: 1000.0 },
+            sensors: SensorConfig {
+                star_tracker_rate_hz: 10.0,
+                star_tracker_noise_arcsec: 5.0,
+                gyro_rate_hz: 1000.0,
+                gyro_noise_density: 1e-6,
+                strut_sensor_rate_hz: 1000.0,
+                strut_length_noise_m: 1e-7,
+                strut_force_noise_n: 0.01,
+            },
+        }
+    }
+
+    fn model(strut_model: StrutModel) -> PlantModel {
+        let cfg = reference();
+        assert_eq!(cfg.validate(), Ok(()));
+        PlantModel::new(&cfg, strut_model, Baumgarte::for_step(5e-4))
+    }
+
+    fn disturbed(model: &PlantModel) -> PlantState {
+        let mut s = model.reference_state();
+        s.up.position_m += Vector3::new(1e-3, -7e-4, 5e-4);
+        s.up.attitude = UnitQuaternion::from_scaled_axis(Vector3::new(1e-3, 4e-4, -8e-4)).into_inner();
+        s.bus.attitude = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.1, 0.3)).into_inner();
+        s.up.omega_rad_s = Vector3::new(0.01, -0.02, 0.03);
+        s.bus.omega_rad_s = Vector3::new(0.002, 0.001, -0.003);
+        s.up.velocity_m_s = Vector3::new(1e-3, 2e-3, -1e-3);
+        s
+    }
+
+    /// The reference platform with a seventh strut (so the lanes hold a padding lane).
+    fn seven_struts() -> VipConfig {
+        let mut cfg = reference();
+        let mut s = cfg.struts[0];
+        s.id = 7;
+        s.q_bus_m = Vector3::new(0.2, 0.05, 0.8);
+        s.p_up_m = Vector3::new(0.1, -0.05, -0.1);
+        assert!(cfg.struts.push(s).is_ok());
+        cfg
+    }
+
+    /// `Q` strut by strut with the scalar functions, the way it was first written.
+    fn forces_by_struts(model: &PlantModel, state: &PlantState, status: &[StrutStatus], inputs: &Inputs) -> GenVec {
+        let up = BodyFrame::new(&state.up);
+        let bus = BodyFrame::new(&state.bus);
+        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for (i, s) in model.struts.iter().enumerate() {
+            let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
+            let mut force_b = Vector3::zeros();
+            match status[i] {
+                StrutStatus::Fractured => continue,
+                StrutStatus::Healthy => force_b -= k.dir * strut::axial_force(s, &k, inputs.strut_actuator_n[i]).0,
+                StrutStatus::Stuck { .. } => {}
+            }
+            let fr = strut::joint_friction(&s.params, &k, &up, &bus);
+            force_b += fr.force_up;
+            let mut force_a = -force_b;
+            if model.strut_model == StrutModel::TwoPiece {
+                let (a_bias, b_bias) = (strut::joint_bias_accel(&bus, &k.arm_q), strut::joint_bias_accel(&up, &k.arm_p));
+                let ti = strut::two_piece_inertia(&s.params, &k, &a_bias, &b_bias);
+                force_a += ti.bias_a;
+                force_b += ti.bias_b;
+            }
+            f_up += force_b;
+            m_up += fr.torque_up + k.arm_p.cross(&force_b);
+            f_bus += force_a;
+            m_bus += fr.torque_bus + k.arm_q.cross(&force_a);
+        }
+        let gyro_up = up.omega_body.cross(&(model.inertia_up * up.omega_body));
+        let gyro_bus = bus.omega_body.cross(&(model.inertia_bus * bus.omega_body));
+        let mut q = GenVec::zeros();
+        add3(&mut q, 0, &(f_up + up.rotation * inputs.force_up_n));
+        add3(&mut q, 3, &(inputs.torque_up_nm - gyro_up + up.rotation.transpose() * m_up));
+        add3(&mut q, 6, &(f_bus + bus.rotation * inputs.force_bus_n));
+        add3(&mut q, 9, &(inputs.torque_bus_nm - gyro_bus + bus.rotation.transpose() * m_bus));
+        q
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_strut_functions() {
+        for cfg in [reference(), seven_struts()] {
+            let n = cfg.struts.len();
+            for sm in [StrutModel::Massless, StrutModel::TwoPiece] {
+                let m = PlantModel::new(&cfg, sm, Baumgarte::for_step(5e-4));
+                let mut state = disturbed(&m);
+                // Far enough out that some struts ride their end stops.
+                state.up.position_m += Vector3::new(0.0, 0.0, 0.02);
+                let mut status = [StrutStatus::Healthy; MAX_STRUTS];
+                status[1] = StrutStatus::Fractured;
+                status[4] = StrutStatus::Stuck { length_m: m.struts[4].natural_length_m };
+                let inputs = Inputs {
+                    force_up_n: Vector3::new(1.0, -2.0, 0.5),
+                    torque_up_nm: Vector3::new(0.1, 0.2, -0.1),
+                    force_bus_n: Vector3::new(-0.3, 0.1, 0.2),
+                    torque_bus_nm: Vector3::new(0.01, -0.02, 0.03),
+                    strut_actuator_n: [1.0, -2.0, 3.0, 0.5, -0.5, 2e4, -7.0, 4.0],
+                };
+                let Ok(fast) = m.generalised_forces(&state, &status[..n], &inputs) else { panic!("forces") };
+                let slow = forces_by_struts(&m, &state, &status[..n], &inputs);
+                let err = (fast - slow).abs().max() / slow.abs().max();
+                assert!(err < 1e-13, "{n} struts, {sm:?}: relative difference {err:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn gathered_mass_matrix_equals_direct_products() {
+        for cfg in [reference(), seven_struts()] {
+            let m = PlantModel::new(&cfg, StrutModel::TwoPiece, Baumgarte::for_step(5e-4));
+            let state = disturbed(&m);
+            let fast = m.mass_matrix(&state, &[StrutStatus::Healthy; MAX_STRUTS][..m.n_struts()]);
+            let slow = mass_by_products(&m, &state);
+            let err = (fast - slow).abs().max() / slow.abs().max();
+            assert!(err < 1e-14, "{} struts: relative difference {err:e}", m.n_struts());
+            assert!((fast - fast.transpose()).abs().max() == 0.0);
+        }
+    }
+
+    #[test]
+    fn ldl_solves_like_cholesky() {
+        let m = model(StrutModel::TwoPiece);
+        let mm = m.mass_matrix(&disturbed(&m), &[StrutStatus::Healthy; 6]);
+        let r = GenVec::from_fn(|i, _| (i as f64 * 0.7).sin());
+        let Ok(f) = crate::mass::MassMatrix::full(mm) else { panic!("not positive definite") };
+        let x = f.solve(&r);
+        let Some(ch) = mm.cholesky() else { panic!("not positive definite") };
+        let y = ch.solve(&r);
+        assert!((x - y).norm() / y.norm() < 1e-13);
+        assert!((mm * x - r).norm() / r.norm() < 1e-13, "residual");
+    }
+
+    #[test]
+    fn rate_equals_evaluate() {
+        for sm in [StrutModel::Massless, StrutModel::TwoPiece] {
+            let m = model(sm);
+            let state = disturbed(&m);
+            let mut status = [StrutStatus::Healthy; 6];
+            status[0] = StrutStatus::Stuck { length_m: m.struts[0].natural_length_m };
+            status[3] = StrutStatus::Fractured;
+            let inputs = Inputs { strut_actuator_n: [1.0, -2.0, 3.0, 0.5, -0.5, 2.0, 0.0, 0.0], ..Inputs::default() };
+            let (Ok(r), Ok(e)) = (m.rate(&state, &status, &inputs), m.evaluate(&state, &status, &inputs)) else {
+                panic!("evaluation failed")
+            };
+            assert_eq!(r, e.rate);
+            assert!(e.struts[0].force_n != 0.0 && e.struts[3].force_n == 0.0);
+        }
+    }
 }

@@ -37,3 +37,24 @@ pub fn rk4<S: OdeState, E>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -> 
     let sum = S::rate_plus_scaled(&S::rate_plus_scaled(&S::rate_plus_scaled(&k1, &k2, 2.0), &k3, 2.0), &k4, 1.0);
     Ok(x.advanced(&sum, h / 6.0))
 }
+
+/// [`rk4`] for a derivative that writes into its last argument: the same stages and
+/// the same sums, without moving each stage's rate out of a `Result` (a copy of the
+/// whole rate per stage). `k` is the storage of the four stages; its initial values
+/// are never read.
+#[inline]
+pub fn rk4_into<S: OdeState, E>(
+    x: &S,
+    t: f64,
+    h: f64,
+    k: &mut [S::Rate; 4],
+    mut f: impl FnMut(f64, &S, &mut S::Rate) -> Result<(), E>,
+) -> Result<S, E> {
+    let [k1, k2, k3, k4] = k;
+    f(t, x, k1)?;
+    f(t + 0.5 * h, &x.advanced(k1, 0.5 * h), k2)?;
+    f(t + 0.5 * h, &x.advanced(k2, 0.5 * h), k3)?;
+    f(t + h, &x.advanced(k3, h), k4)?;
+    let sum = S::rate_plus_scaled(&S::rate_plus_scaled(&S::rate_plus_scaled(k1, k2, 2.0), k3, 2.0), k4, 1.0);
+    Ok(x.advanced(&sum, h / 6.0))
+}

@@ -22,6 +22,7 @@
 #![no_std]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
+pub mod cmg;
 pub mod config;
 pub mod constraint;
 pub mod consts;
@@ -29,9 +30,12 @@ pub mod dynamics;
 pub mod failure;
 pub mod integrator;
 pub mod kinematics;
+mod lanes;
 pub mod linearise;
 pub mod mass;
 pub mod plant;
+pub mod rng;
+pub mod sensors;
 pub mod state;
 pub mod strut;
 

@@ -6,6 +6,7 @@
 //! projected onto the constraint (a plastic impact), then the Baumgarte-stabilised
 //! constraint holds the length.
 
+use core::borrow::Borrow;
 use core::fmt;
 
 use crate::config::VipConfig;
@@ -13,8 +14,8 @@ use crate::constraint::Baumgarte;
 use crate::consts::MAX_STRUTS;
 use crate::dynamics::{DynamicsError, Evaluation, Inputs, PlantModel};
 use crate::failure::{Failure, FailureError, FailureKind, FailureSchedule, StrutStatus};
-use crate::integrator::rk4;
-use crate::state::PlantState;
+use crate::integrator::rk4_into;
+use crate::state::{PlantRate, PlantState};
 use crate::strut::StrutModel;
 
 /// Why a step failed.
@@ -43,7 +44,9 @@ impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             StepError::Dynamics { error, time_s } => write!(f, "at t = {time_s} s: {error}"),
-            StepError::NonFinite { time_s } => write!(f, "at t = {time_s} s: the state became non-finite; the integration step is too large for the dynamics"),
+            StepError::NonFinite { time_s } => {
+                write!(f, "at t = {time_s} s: the state became non-finite; the integration step is too large for the dynamics")
+            }
             StepError::BadStep { h_s } => write!(f, "integration step {h_s} s must be a positive finite number"),
         }
     }
@@ -60,6 +63,8 @@ pub struct Plant {
     status: [StrutStatus; MAX_STRUTS],
     schedule: FailureSchedule,
     applied: [bool; MAX_STRUTS],
+    /// Some scheduled failure is not applied yet (else a step is one plain sub-step).
+    pending: bool,
 }
 
 impl Plant {
@@ -72,12 +77,22 @@ impl Plant {
     /// A plant from a prepared model.
     pub fn with_model(model: PlantModel) -> Self {
         let state = model.reference_state();
-        Self { model, state, time_s: 0.0, status: [StrutStatus::Healthy; MAX_STRUTS], schedule: FailureSchedule::new(), applied: [false; MAX_STRUTS] }
+        Self {
+            model,
+            state,
+            time_s: 0.0,
+            status: [StrutStatus::Healthy; MAX_STRUTS],
+            schedule: FailureSchedule::new(),
+            applied: [false; MAX_STRUTS],
+            pending: false,
+        }
     }
 
     /// Schedules a failure (at most one per strut).
     pub fn schedule(&mut self, failure: Failure) -> Result<(), FailureError> {
-        self.schedule.add(failure, self.model.n_struts())
+        self.schedule.add(failure, self.model.n_struts())?;
+        self.pending = true;
+        Ok(())
     }
 
     /// The failure schedule.
@@ -139,9 +154,14 @@ impl Plant {
             }
         }
         if newly_stuck {
-            let v = self.model.project_velocity(&self.state, self.status()).map_err(|error| StepError::Dynamics { error, time_s: self.time_s })?;
+            let v = self
+                .model
+                .project_velocity(&self.state, self.status())
+                .map_err(|error| StepError::Dynamics { error, time_s: self.time_s })?;
             self.state.set_velocity(&v);
         }
+        self.pending =
+            (0..self.model.n_struts()).any(|i| self.schedule.of_index(i).is_some() && !self.applied.get(i).copied().unwrap_or(true));
         Ok(())
     }
 
@@ -156,17 +176,28 @@ impl Plant {
 
     /// Advances by `h_s` with constant inputs.
     pub fn step(&mut self, h_s: f64, inputs: &Inputs) -> Result<(), StepError> {
-        self.step_with(h_s, |_, _| *inputs)
+        self.step_loads(h_s, |_, _| inputs)
     }
 
     /// Advances by `h_s`, the loads evaluated at every integrator stage by
     /// `loads(t, state)` (time-varying disturbances, state-dependent torques).
-    pub fn step_with(&mut self, h_s: f64, mut loads: impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+    pub fn step_with(&mut self, h_s: f64, loads: impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+        self.step_loads(h_s, loads)
+    }
+
+    /// [`Plant::step_with`] for loads given by value or by reference.
+    fn step_loads<I: Borrow<Inputs>>(&mut self, h_s: f64, mut loads: impl FnMut(f64, &PlantState) -> I) -> Result<(), StepError> {
         if !(h_s.is_finite() && h_s > 0.0) {
             return Err(StepError::BadStep { h_s });
         }
         let eps = 1e-9 * h_s;
         let t_end = self.time_s + h_s;
+        if !self.pending {
+            // No onset can fall in this step: the loop below would do just this.
+            self.substep(t_end - self.time_s, &mut loads)?;
+            self.time_s = t_end;
+            return Ok(());
+        }
         // One sub-step per onset inside the step plus the last one: bounded.
         for _ in 0..=MAX_STRUTS {
             self.apply_due(eps)?;
@@ -184,13 +215,14 @@ impl Plant {
         self.apply_due(eps)
     }
 
-    fn substep(&mut self, h: f64, loads: &mut impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+    fn substep<I: Borrow<Inputs>>(&mut self, h: f64, loads: &mut impl FnMut(f64, &PlantState) -> I) -> Result<(), StepError> {
         let t0 = self.time_s;
         let model = &self.model;
         let status = self.status.get(..model.n_struts()).unwrap_or(&self.status);
-        let mut next = rk4(&self.state, t0, h, |t, x| {
+        let mut stages = [PlantRate::zero(); 4];
+        let mut next = rk4_into(&self.state, t0, h, &mut stages, |t, x, out| {
             let inputs = loads(t, x);
-            model.evaluate(x, status, &inputs).map(|e| e.rate)
+            model.rate_into(x, status, inputs.borrow(), out)
         })
         .map_err(|error| StepError::Dynamics { error, time_s: t0 })?;
         next.normalise();

@@ -33,16 +33,19 @@ impl BodyState {
     }
 
     /// The attitude as a unit quaternion.
+    #[inline]
     pub fn unit_attitude(&self) -> UnitQuaternion<f64> {
         UnitQuaternion::new_normalize(self.attitude)
     }
 
     /// The rotation matrix `A_e_body`.
+    #[inline]
     pub fn rotation(&self) -> Matrix3<f64> {
         self.unit_attitude().to_rotation_matrix().into_inner()
     }
 
     /// This state advanced by `h` times the derivative `d`.
+    #[inline]
     pub fn advanced(&self, d: &BodyRate, h: f64) -> Self {
         Self {
             position_m: self.position_m + d.velocity_m_s * h,
@@ -53,6 +56,7 @@ impl BodyState {
     }
 
     /// Renormalises the quaternion (after an integrator step).
+    #[inline]
     pub fn normalise(&mut self) {
         let n = self.attitude.norm();
         if n > 0.0 {
@@ -61,8 +65,16 @@ impl BodyState {
     }
 
     /// True if every component is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
-        self.position_m.iter().chain(self.velocity_m_s.iter()).chain(self.attitude.coords.iter()).chain(self.omega_rad_s.iter()).all(|x| x.is_finite())
+        // x * 0 is 0 for every finite x and NaN for an infinite or NaN one: one
+        // branch-free sum instead of thirteen tests.
+        let zero = |v: &[f64]| v.iter().fold(0.0, |acc, x| acc + x * 0.0);
+        let sum = zero(self.position_m.as_slice())
+            + zero(self.velocity_m_s.as_slice())
+            + zero(self.attitude.coords.as_slice())
+            + zero(self.omega_rad_s.as_slice());
+        sum == 0.0
     }
 }
 
@@ -81,6 +93,7 @@ pub struct BodyRate {
 
 impl BodyRate {
     /// Weighted sum `a + w b`, for the integrator.
+    #[inline]
     pub fn plus_scaled(&self, b: &Self, w: f64) -> Self {
         Self {
             velocity_m_s: self.velocity_m_s + b.velocity_m_s * w,
@@ -92,6 +105,7 @@ impl BodyRate {
 }
 
 /// Kinematic part of the derivative: `q' = 1/2 q (x) [0, omega]`.
+#[inline]
 pub fn quaternion_rate(q: &Quaternion<f64>, omega_body: &Vector3<f64>) -> Quaternion<f64> {
     q * Quaternion::from_imag(*omega_body) * 0.5
 }
@@ -113,6 +127,7 @@ impl PlantState {
     }
 
     /// The generalised velocity `[t'; omega_p; d'; omega_q]`.
+    #[inline]
     pub fn velocity(&self) -> GenVec {
         let mut v = GenVec::zeros();
         v.fixed_rows_mut::<3>(0).copy_from(&self.up.velocity_m_s);
@@ -131,17 +146,20 @@ impl PlantState {
     }
 
     /// This state advanced by `h` times the derivative `d`.
+    #[inline]
     pub fn advanced(&self, d: &PlantRate, h: f64) -> Self {
         Self { up: self.up.advanced(&d.up, h), bus: self.bus.advanced(&d.bus, h) }
     }
 
     /// Renormalises both quaternions.
+    #[inline]
     pub fn normalise(&mut self) {
         self.up.normalise();
         self.bus.normalise();
     }
 
     /// True if every component is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
         self.up.is_finite() && self.bus.is_finite()
     }
@@ -167,7 +185,20 @@ pub struct PlantRate {
 }
 
 impl PlantRate {
+    /// All zero.
+    #[inline]
+    pub fn zero() -> Self {
+        let body = BodyRate {
+            velocity_m_s: Vector3::zeros(),
+            acceleration_m_s2: Vector3::zeros(),
+            attitude_rate: Quaternion::new(0.0, 0.0, 0.0, 0.0),
+            angular_acceleration_rad_s2: Vector3::zeros(),
+        };
+        Self { up: body, bus: body }
+    }
+
     /// Weighted sum `a + w b`, for the integrator.
+    #[inline]
     pub fn plus_scaled(&self, b: &Self, w: f64) -> Self {
         Self { up: self.up.plus_scaled(&b.up, w), bus: self.bus.plus_scaled(&b.bus, w) }
     }

@@ -85,11 +85,13 @@ pub struct Strut {
 }
 
 /// Clamps `u` to `[-limit, limit]` (a NaN command gives zero force).
+#[inline]
 pub fn saturate(u: f64, limit: f64) -> f64 {
     if u.is_nan() { 0.0 } else { u.clamp(-limit, limit) }
 }
 
 /// End-stop contact force (tension positive) at extension `x = l - l0` and rate `l'`.
+#[inline]
 pub fn end_stop_force(p: &StrutParams, extension_m: f64, rate_m_s: f64) -> f64 {
     let lim = p.stroke_limit_m;
     if extension_m > lim {
@@ -108,6 +110,7 @@ pub fn end_stop_energy(p: &StrutParams, extension_m: f64) -> f64 {
 }
 
 /// Axial force of a healthy strut: `(total, end-stop part)`, N, tension positive.
+#[inline]
 pub fn axial_force(s: &Strut, k: &StrutKinematics, actuator_n: f64) -> (f64, f64) {
     let p = &s.params;
     let x = k.length_m - s.natural_length_m;
@@ -128,13 +131,14 @@ pub struct FrictionLoads {
 }
 
 /// Joint friction loads of a strut (see the module doc).
+#[inline]
 pub fn joint_friction(p: &StrutParams, k: &StrutKinematics, up: &BodyFrame, bus: &BodyFrame) -> FrictionLoads {
     let s = &k.dir;
     let w_strut = k.omega_strut + s * s.dot(&bus.omega_e);
     let f_p = (w_strut - up.omega_e) * p.spherical_joint_friction_nms;
     let f_q = (w_strut - bus.omega_e) * p.universal_joint_friction_nms;
     let tau = -(f_p + f_q);
-    let force_up = tau.cross(s) / k.length_m;
+    let force_up = tau.cross(s) * k.inv_length_m;
     FrictionLoads { torque_up: f_p, torque_bus: f_q + s * s.dot(&tau), force_up }
 }
 
@@ -149,6 +153,7 @@ pub struct IsoProj {
 
 impl IsoProj {
     /// As a matrix, for direction `s`.
+    #[inline]
     pub fn matrix(&self, s: &Vector3<f64>) -> Matrix3<f64> {
         Matrix3::identity() * (self.alpha + self.beta) - s * s.transpose() * self.beta
     }
@@ -170,21 +175,23 @@ pub struct TwoPieceInertia {
 }
 
 /// The centripetal acceleration of a joint fixed in a body (lever arm `arm`, e).
+#[inline]
 pub fn joint_bias_accel(frame: &BodyFrame, arm: &Vector3<f64>) -> Vector3<f64> {
     frame.omega_e.cross(&frame.omega_e.cross(arm))
 }
 
 /// Two-piece inertia terms for strut `p`, given its kinematics and the joints'
 /// velocity-product accelerations `a_bias`, `b_bias` (e).
+#[inline]
 pub fn two_piece_inertia(p: &StrutParams, k: &StrutKinematics, a_bias: &Vector3<f64>, b_bias: &Vector3<f64>) -> TwoPieceInertia {
     let (m1, m2) = (p.lower_mass_kg, p.upper_mass_kg);
     let (e1, e2) = (p.lower_length_m, p.upper_length_m);
-    let l = k.length_m;
-    let (mu1, mu2) = (e1 / l, e2 / l);
+    let inv_l = k.inv_length_m;
+    let (mu1, mu2) = (e1 * inv_l, e2 * inv_l);
     let s = &k.dir;
     let proj = |x: &Vector3<f64>| x - s * s.dot(x);
-    let s_rate = (k.l_vec_rate - s * k.length_rate_m_s) / l;
-    let kappa = -(s_rate * (2.0 * k.length_rate_m_s / l) + s * s_rate.norm_squared());
+    let s_rate = (k.l_vec_rate - s * k.length_rate_m_s) * inv_l;
+    let kappa = -(s_rate * (2.0 * k.length_rate_m_s * inv_l) + s * s_rate.norm_squared());
     let d_bias = proj(&(b_bias - a_bias));
     let c1 = a_bias + d_bias * mu1 + kappa * e1;
     let c2 = b_bias - d_bias * mu2 - kappa * e2;
@@ -202,7 +209,12 @@ pub fn two_piece_inertia(p: &StrutParams, k: &StrutKinematics, a_bias: &Vector3<
 
 /// Positions and velocities of the two parts' centres of mass (e):
 /// `(c1, c1', c2, c2')`.
-pub fn part_motion(p: &StrutParams, k: &StrutKinematics, a_rate: &Vector3<f64>, b_rate: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+pub fn part_motion(
+    p: &StrutParams,
+    k: &StrutKinematics,
+    a_rate: &Vector3<f64>,
+    b_rate: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     let s = &k.dir;
     let s_rate = (k.l_vec_rate - s * k.length_rate_m_s) / k.length_m;
     let c1 = k.a + s * p.lower_length_m;

@@ -99,15 +99,11 @@ pub struct ModalResult {
 pub fn reference_status(cfg: &VipConfig, failures: &[FailureSpec]) -> Vec<StrutStatus> {
     cfg.struts
         .iter()
-        .map(
-            |s| match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
-                None => StrutStatus::Healthy,
-                Some(FailureKind::Fractured) => StrutStatus::Fractured,
-                Some(FailureKind::Stuck) => StrutStatus::Stuck {
-                    length_m: cfg.natural_length_m(s),
-                },
-            },
-        )
+        .map(|s| match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
+            None => StrutStatus::Healthy,
+            Some(FailureKind::Fractured) => StrutStatus::Fractured,
+            Some(FailureKind::Stuck) => StrutStatus::Stuck { length_m: cfg.natural_length_m(s) },
+        })
         .collect()
 }
 
@@ -133,36 +129,19 @@ fn null_space(rows: &[DVector<f64>], n: usize) -> DMatrix<f64> {
 }
 
 /// Builds the reduced linear model of `cfg` for a failure set.
-pub fn reduced_model(
-    cfg: &VipConfig,
-    strut_model: StrutModel,
-    failures: &[FailureSpec],
-    bus: BusMode,
-) -> anyhow::Result<ReducedModel> {
-    let model = PlantModel::new(
-        cfg,
-        strut_model,
-        vip_model::constraint::Baumgarte::for_step(5e-4),
-    );
+pub fn reduced_model(cfg: &VipConfig, strut_model: StrutModel, failures: &[FailureSpec], bus: BusMode) -> anyhow::Result<ReducedModel> {
+    let model = PlantModel::new(cfg, strut_model, vip_model::constraint::Baumgarte::for_step(5e-4));
     let status = reference_status(cfg, failures);
-    let lin = linearise(&model, &status, &model.reference_state())
-        .map_err(|e| anyhow::anyhow!("linearisation failed: {e}"))?;
+    let lin = linearise(&model, &status, &model.reference_state()).map_err(|e| anyhow::anyhow!("linearisation failed: {e}"))?;
     let n_keep = match bus {
         BusMode::Free => NV,
         BusMode::Fixed => 6,
     };
     let select = DMatrix::<f64>::identity(NV, n_keep);
-    let rows: Vec<DVector<f64>> = lin
-        .constraints
-        .iter()
-        .map(|r| DVector::from_iterator(n_keep, r.iter().take(n_keep).cloned()))
-        .collect();
+    let rows: Vec<DVector<f64>> = lin.constraints.iter().map(|r| DVector::from_iterator(n_keep, r.iter().take(n_keep).cloned())).collect();
     let z = null_space(&rows, n_keep);
     if z.ncols() + rows.len() != n_keep {
-        anyhow::bail!(
-            "the {} stuck struts over-constrain the up platform: their constraints are dependent",
-            rows.len()
-        );
+        anyhow::bail!("the {} stuck struts over-constrain the up platform: their constraints are dependent", rows.len());
     }
     let t = &select * &z;
     let to_d = |m: &vip_model::mass::MassMat| DMatrix::from_iterator(NV, NV, m.iter().cloned());
@@ -178,26 +157,16 @@ pub fn reduced_model(
 /// Undamped modes of a reduced model.
 pub fn undamped_modes(r: &ReducedModel) -> anyhow::Result<UndampedModes> {
     let n = r.mass.nrows();
-    let chol = r
-        .mass
-        .clone()
-        .cholesky()
-        .ok_or_else(|| anyhow::anyhow!("the reduced mass matrix is not positive definite"))?;
+    let chol = r.mass.clone().cholesky().ok_or_else(|| anyhow::anyhow!("the reduced mass matrix is not positive definite"))?;
     let l = chol.l();
-    let l_inv = l
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| anyhow::anyhow!("singular mass matrix"))?;
+    let l_inv = l.clone().try_inverse().ok_or_else(|| anyhow::anyhow!("singular mass matrix"))?;
     let k_sym = (&r.stiffness + r.stiffness.transpose()) * 0.5;
     let a = &l_inv * k_sym * l_inv.transpose();
     let a = (&a + a.transpose()) * 0.5;
     let eig = SymmetricEigen::new(a);
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let w: Vec<f64> = order
-        .iter()
-        .map(|&i| eig.eigenvalues[i].max(0.0).sqrt())
-        .collect();
+    let w: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i].max(0.0).sqrt()).collect();
     let w_max = w.iter().cloned().fold(0.0, f64::max);
     let zero_modes = w.iter().filter(|&&x| x < ZERO_MODE_RATIO * w_max).count();
     let mut shapes = DMatrix::<f64>::zeros(NV, n);
@@ -206,29 +175,18 @@ pub fn undamped_modes(r: &ReducedModel) -> anyhow::Result<UndampedModes> {
         let phi = l_inv.transpose() * y;
         shapes.set_column(c, &(&r.basis * phi));
     }
-    Ok(UndampedModes {
-        frequencies_hz: w.iter().map(|x| x / (2.0 * std::f64::consts::PI)).collect(),
-        shapes,
-        zero_modes,
-    })
+    Ok(UndampedModes { frequencies_hz: w.iter().map(|x| x / (2.0 * std::f64::consts::PI)).collect(), shapes, zero_modes })
 }
 
 /// Flexible modes with damping, from the state-space eigenvalues. The `2 n0`
 /// eigenvalues closest to zero belong to the `n0` zero modes and are dropped.
 pub fn damped_modes(r: &ReducedModel, zero_modes: usize) -> anyhow::Result<Vec<Mode>> {
     let n = r.mass.nrows();
-    let m_inv = r
-        .mass
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| anyhow::anyhow!("singular mass matrix"))?;
+    let m_inv = r.mass.clone().try_inverse().ok_or_else(|| anyhow::anyhow!("singular mass matrix"))?;
     let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    a.view_mut((0, n), (n, n))
-        .copy_from(&DMatrix::identity(n, n));
-    a.view_mut((n, 0), (n, n))
-        .copy_from(&(-&m_inv * &r.stiffness));
-    a.view_mut((n, n), (n, n))
-        .copy_from(&(-&m_inv * &r.damping));
+    a.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&m_inv * &r.stiffness));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&m_inv * &r.damping));
     let mut eig: Vec<Complex<f64>> = a.complex_eigenvalues().iter().cloned().collect();
     eig.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
     let rest = eig.get(2 * zero_modes..).unwrap_or(&[]);
@@ -236,26 +194,16 @@ pub fn damped_modes(r: &ReducedModel, zero_modes: usize) -> anyhow::Result<Vec<M
     let mut modes: Vec<Mode> = rest
         .iter()
         .filter(|s| s.im > 1e-9 * scale)
-        .map(|s| Mode {
-            frequency_hz: s.norm() / (2.0 * std::f64::consts::PI),
-            damping_ratio: -s.re / s.norm(),
-        })
+        .map(|s| Mode { frequency_hz: s.norm() / (2.0 * std::f64::consts::PI), damping_ratio: -s.re / s.norm() })
         .collect();
     // Overdamped modes show as pairs of real eigenvalues: pair them in order.
-    let mut reals: Vec<f64> = rest
-        .iter()
-        .filter(|s| s.im.abs() <= 1e-9 * scale)
-        .map(|s| s.re)
-        .collect();
+    let mut reals: Vec<f64> = rest.iter().filter(|s| s.im.abs() <= 1e-9 * scale).map(|s| s.re).collect();
     reals.sort_by(|x, y| y.total_cmp(x));
     for pair in reals.chunks(2) {
         if let [s1, s2] = pair {
             let w = (s1 * s2).abs().sqrt();
             if w > 0.0 {
-                modes.push(Mode {
-                    frequency_hz: w / (2.0 * std::f64::consts::PI),
-                    damping_ratio: -(s1 + s2) / (2.0 * w),
-                });
+                modes.push(Mode { frequency_hz: w / (2.0 * std::f64::consts::PI), damping_ratio: -(s1 + s2) / (2.0 * w) });
             }
         }
     }
@@ -264,42 +212,19 @@ pub fn damped_modes(r: &ReducedModel, zero_modes: usize) -> anyhow::Result<Vec<M
 }
 
 /// The whole modal analysis of `cfg` for a failure set.
-pub fn modes(
-    cfg: &VipConfig,
-    strut_model: StrutModel,
-    failures: &[FailureSpec],
-    bus: BusMode,
-) -> anyhow::Result<ModalResult> {
+pub fn modes(cfg: &VipConfig, strut_model: StrutModel, failures: &[FailureSpec], bus: BusMode) -> anyhow::Result<ModalResult> {
     let r = reduced_model(cfg, strut_model, failures, bus)?;
     let und = undamped_modes(&r)?;
     let modes = damped_modes(&r, und.zero_modes)?;
-    Ok(ModalResult {
-        bus,
-        failures: failures.to_vec(),
-        zero_modes: und.zero_modes,
-        modes,
-    })
+    Ok(ModalResult { bus, failures: failures.to_vec(), zero_modes: und.zero_modes, modes })
 }
 
 /// Names the dominant motion of a mode shape (12 coordinates), e.g. `up rz`.
 pub fn describe_shape(shape: &[f64], radius_m: f64) -> String {
-    const NAMES: [&str; 12] = [
-        "up x", "up y", "up z", "up rx", "up ry", "up rz", "bus x", "bus y", "bus z", "bus rx",
-        "bus ry", "bus rz",
-    ];
+    const NAMES: [&str; 12] = ["up x", "up y", "up z", "up rx", "up ry", "up rz", "bus x", "bus y", "bus z", "bus rx", "bus ry", "bus rz"];
     // Rotations weigh by a radius so that a rotation and a translation moving the
     // joints alike count alike.
-    let w: Vec<f64> = shape
-        .iter()
-        .enumerate()
-        .map(|(i, x)| {
-            if i % 6 >= 3 {
-                x.abs() * radius_m
-            } else {
-                x.abs()
-            }
-        })
-        .collect();
+    let w: Vec<f64> = shape.iter().enumerate().map(|(i, x)| if i % 6 >= 3 { x.abs() * radius_m } else { x.abs() }).collect();
     let total: f64 = w.iter().map(|x| x * x).sum();
     let mut idx: Vec<usize> = (0..w.len()).collect();
     idx.sort_by(|&a, &b| w[b].total_cmp(&w[a]));

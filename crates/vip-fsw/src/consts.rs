@@ -1,0 +1,54 @@
+//! Capacities, rates and fixed tolerances of the flight software, in one place.
+//!
+//! Every fixed-size array of the crate is sized by these constants, so the onboard
+//! build knows its memory at compile time. Tunable design values (bandwidth, damping,
+//! steering parameters, filter time constant) are not here: they are [`FswParams`]
+//! fields, set by the host from the configuration.
+//!
+//! [`FswParams`]: crate::params::FswParams
+
+/// Most struts a platform may have (the redundant eight-strut platform). Frames and
+/// commands carry this many slots; `n_struts` says how many are in use.
+pub const MAX_STRUTS: usize = 8;
+/// Fewest struts a platform may have (six hold the up platform's six degrees of freedom).
+pub const MIN_STRUTS: usize = 6;
+/// Number of control moment gyros in the cluster.
+pub const NUM_CMGS: usize = 4;
+/// Capacity of the event log (the FDI's events; a full log is counted, not a panic).
+pub const EVENT_LOG_CAPACITY: usize = 32;
+
+/// Tolerance on the norm of a star-tracker quaternion: a sample with `|‖q‖ - 1|`
+/// above this is rejected as corrupt (a healthy sample is unit to rounding; f32
+/// rounding is about 1e-7).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1.0e-3;
+/// Tolerance on unit vectors and orthogonality in [`FswParams::validate`]
+/// (gimbal and spin axes as written in a configuration with six decimals).
+///
+/// [`FswParams::validate`]: crate::params::FswParams::validate
+pub const AXIS_TOLERANCE: f64 = 1.0e-3;
+/// Relative tolerance for "the attitude rate divides the base rate": `|r - round(r)|`
+/// must be below this times `r`, with `r = base_rate_hz / rate_hz`.
+pub const RATE_DIVISION_TOLERANCE: f64 = 1.0e-6;
+/// Largest gap in the tick sequence the estimator propagates across, in base ticks.
+/// A longer gap (a lost link) is not bridged by integrating a stale rate: the estimate
+/// is held and re-anchored by the next star-tracker sample.
+pub const MAX_PROPAGATION_GAP_TICKS: u64 = 100;
+/// Half angle (the norm of the vector part) past which the estimator's increment
+/// quaternion is folded into its anchor between star-tracker samples, rad. Small enough
+/// that the increment keeps f32 digits, large enough that folds (one rounding each) are
+/// rare: 0.005 is 0.57 deg of rotation.
+pub const ANCHOR_FOLD_HALF_ANGLE: f64 = 0.005;
+/// Relative pivot threshold of the 3x3 solve in the steering law: the system
+/// `(A A^T + lambda I) y = b` is refused when its determinant is below this times the
+/// cube of its largest diagonal entry (not invertible to working precision). 1e-6 is
+/// about ten times the f32 rounding of that ratio and far below its value whenever the
+/// singularity-robust term is on (`lambda0 / |A A^T|`, about 1e-2 for `lambda0 = 0.01`).
+pub const SOLVE_RELATIVE_DET_MIN: f64 = 1.0e-6;
+/// Suggested complementary-filter time constant, s, for the reference sensors (star
+/// tracker 5 arcsec at 10 Hz, gyro 1e-6 rad/s/sqrt(Hz)): where the two error sources
+/// balance, see [`estimator`](crate::estimator). The host may choose otherwise.
+pub const SUGGESTED_ESTIMATOR_TIME_CONSTANT_S: f64 = 5.0;
+/// Suggested singularity-robust weight at a singularity, `lambda0`.
+pub const SUGGESTED_SR_LAMBDA0: f64 = 0.01;
+/// Suggested decay of the singularity-robust weight with `det(A A^T)`, `mu`.
+pub const SUGGESTED_SR_MU: f64 = 10.0;

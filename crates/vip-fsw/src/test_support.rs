@@ -1,0 +1,42 @@
+//! Parameters shaped like `config/vip-reference.toml`, for the unit tests (the crate
+//! does not read configurations; the integration tests build theirs from the file).
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use crate::consts::{SUGGESTED_ESTIMATOR_TIME_CONSTANT_S, SUGGESTED_SR_LAMBDA0, SUGGESTED_SR_MU};
+use crate::params::{CmgParams, FswParams};
+
+pub fn c<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+pub fn f<T: RealField + Copy>(x: T) -> f64 {
+    nalgebra::try_convert::<T, f64>(x).unwrap()
+}
+
+pub fn v<T: RealField + Copy>(x: f64, y: f64, z: f64) -> Vector3<T> {
+    Vector3::new(c(x), c(y), c(z))
+}
+
+/// The reference pyramid (skew 54.7356 deg), h0 = 20 N m s, 1.5 rad/s, and roughly the
+/// reference spacecraft's total inertia.
+pub fn reference_params<T: RealField + Copy>() -> FswParams<T> {
+    let (a, b) = (0.816497, 0.577350);
+    FswParams {
+        inertia_total_bus_kg_m2: Matrix3::from_diagonal(&v(978.0, 878.0, 603.6)),
+        bandwidth_hz: c(0.08),
+        damping_ratio: c(0.7),
+        rate_hz: c(100.0),
+        base_rate_hz: c(1000.0),
+        star_tracker_rate_hz: c(10.0),
+        estimator_time_constant_s: c(SUGGESTED_ESTIMATOR_TIME_CONSTANT_S),
+        cmg: CmgParams {
+            gimbal_axes_up: [v(a, 0.0, b), v(0.0, a, b), v(-a, 0.0, b), v(0.0, -a, b)],
+            spin_axes_at_zero_up: [v(0.0, 1.0, 0.0), v(-1.0, 0.0, 0.0), v(0.0, -1.0, 0.0), v(1.0, 0.0, 0.0)],
+            rotor_momentum_nms: c(20.0),
+            gimbal_rate_limit_rad_s: c(1.5),
+            sr_lambda0: c(SUGGESTED_SR_LAMBDA0),
+            sr_mu: c(SUGGESTED_SR_MU),
+        },
+    }
+}

@@ -1,0 +1,184 @@
+//! `Plant::step` allocates nothing: massless and two-piece struts, nominal, with a
+//! stuck strut and with a fractured one, including the step in which the failure
+//! sets in (split at the onset; for a stuck strut, the plastic-impact velocity
+//! projection), counted by a global allocator.
+//!
+//! The counter is thread-local (other test threads allocating do not count) and read
+//! with `try_with` (no panic during thread teardown). This file is its own test binary,
+//! so the allocator affects nothing else. A positive control proves the counter sees a
+//! `vec!`.
+
+// GlobalAlloc is an unsafe trait: the counting allocator must be an `unsafe impl` whose
+// methods forward to `System`. That is the only unsafe code here.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+use std::path::Path;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use vip_model::{Failure, FailureKind, Inputs, Plant, StrutModel, StrutStatus, VipConfig};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every method forwards to `System` with the caller's arguments unchanged, so
+// `System`'s guarantees are ours; the counter touches only a thread-local `Cell`.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Runs `f` and returns its result with the allocations it made on this thread.
+fn allocs_during<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = ALLOCS.with(Cell::get);
+    let r = f();
+    (r, ALLOCS.with(Cell::get) - before)
+}
+
+/// Integration step, s.
+const H: f64 = 5e-4;
+
+/// Steps per run: 0.1 s.
+const STEPS: usize = 200;
+
+/// The failure's onset: inside step 7 (not on a step boundary), so that step is split.
+const ONSET_S: f64 = 7.3 * H;
+
+fn reference_config() -> VipConfig {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/vip-reference.toml"));
+    fsw_sim::config::load_config(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Allocations counted over the steps before the onset step, the onset step itself
+/// and the steps after it.
+#[derive(Debug, PartialEq, Eq)]
+struct Counts {
+    before: u64,
+    onset: u64,
+    after: u64,
+}
+
+/// Steps a plant from a disturbed state (1 mm, 1 mrad, 1 mm/s, 10 mrad/s off the
+/// reference, a strut actuator pushing, a torque on the up platform) for `STEPS`
+/// steps, strut 1 failing as `failure` at `ONSET_S`.
+fn allocations(model: StrutModel, failure: Option<FailureKind>) -> Counts {
+    // Everything that may allocate (reading the file, building the plant) happens
+    // before the measured regions.
+    let cfg = reference_config();
+    let mut plant = Plant::new(&cfg, model, H);
+    let mut s = *plant.state();
+    let d = Vector3::new(1.0, -0.5, 0.7).normalize();
+    s.up.position_m += d * 1e-3;
+    s.up.attitude = UnitQuaternion::from_scaled_axis(d * 1e-3).into_inner();
+    s.up.velocity_m_s = d * 1e-3;
+    s.up.omega_rad_s = Vector3::new(0.0, 0.0, 1e-2);
+    plant.set_state(s);
+    if let Some(kind) = failure {
+        plant.schedule(Failure { strut: 1, kind, at_s: ONSET_S }).unwrap_or_else(|e| panic!("{e}"));
+    }
+    let mut inputs = Inputs::default();
+    inputs.strut_actuator_n[2] = 5.0;
+    inputs.torque_up_nm = Vector3::new(0.0, 0.0, 0.1);
+    let onset_step = (ONSET_S / H).floor() as usize;
+    let run = |plant: &mut Plant, n: usize| {
+        let (result, count) = allocs_during(|| {
+            for _ in 0..n {
+                plant.step(H, black_box(&inputs))?;
+            }
+            Ok::<_, vip_model::StepError>(())
+        });
+        result.unwrap_or_else(|e| panic!("{model:?} {failure:?}: {e}"));
+        count
+    };
+    let before = run(&mut plant, onset_step);
+    assert_eq!(plant.status()[0], StrutStatus::Healthy, "not failed before the onset step");
+    let length_rate_before = plant.model().strut_kinematics(plant.state(), 0).map(|k| k.length_rate_m_s);
+    let onset = run(&mut plant, 1);
+    let length_rate_after = plant.model().strut_kinematics(plant.state(), 0).map(|k| k.length_rate_m_s);
+    let after = run(&mut plant, STEPS - onset_step - 1);
+    assert!((plant.time_s() - STEPS as f64 * H).abs() < 1e-12, "time {}", plant.time_s());
+    // The failure set in within the onset step.
+    let status = plant.status()[0];
+    match failure {
+        None => assert_eq!(status, StrutStatus::Healthy),
+        Some(FailureKind::Fractured) => assert_eq!(status, StrutStatus::Fractured),
+        Some(FailureKind::Stuck) => {
+            assert!(matches!(status, StrutStatus::Stuck { .. }), "{status:?}");
+            // The sticking impact removed the strut's length rate (Baumgarte holds the
+            // rest of the step near zero).
+            let (Some(r0), Some(r1)) = (length_rate_before, length_rate_after) else { panic!("no strut 1") };
+            assert!(r1.abs() < 1e-3 * r0.abs(), "length rate {r0:e} before the onset, {r1:e} after");
+        }
+    }
+    let counts = Counts { before, onset, after };
+    println!("{model:?} {failure:?}: {STEPS} steps, allocations {counts:?}");
+    counts
+}
+
+const NONE: Counts = Counts { before: 0, onset: 0, after: 0 };
+
+#[test]
+fn step_allocates_nothing_massless_nominal() {
+    assert_eq!(allocations(StrutModel::Massless, None), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_massless_stuck() {
+    assert_eq!(allocations(StrutModel::Massless, Some(FailureKind::Stuck)), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_massless_fractured() {
+    assert_eq!(allocations(StrutModel::Massless, Some(FailureKind::Fractured)), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_two_piece_nominal() {
+    assert_eq!(allocations(StrutModel::TwoPiece, None), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_two_piece_stuck() {
+    assert_eq!(allocations(StrutModel::TwoPiece, Some(FailureKind::Stuck)), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_two_piece_fractured() {
+    assert_eq!(allocations(StrutModel::TwoPiece, Some(FailureKind::Fractured)), NONE);
+}
+
+/// The detector works: a `vec!` is counted.
+#[test]
+fn positive_control_vec_counts() {
+    let (v, n) = allocs_during(|| black_box(vec![1u8; 10]));
+    assert_eq!(v.len(), 10);
+    assert!(n >= 1, "a vec! was not counted: {n}");
+}

@@ -1,0 +1,163 @@
+//! The flight software's step allocates nothing: `BaselineController::step` over 10 000
+//! base ticks (1 000 attitude-loop ticks, 100 star-tracker samples, with invalid inputs
+//! mixed in), in f64 and f32, counted by a global allocator.
+//!
+//! The counter is thread-local (other test threads allocating do not count) and read
+//! with `try_with` (no panic during thread teardown). This file is its own test binary,
+//! so the allocator affects nothing else. A positive control proves the counter sees a
+//! `vec!`.
+
+// GlobalAlloc is an unsafe trait: the counting allocator must be an `unsafe impl` whose
+// methods forward to `System`. That is the only unsafe code here.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use nalgebra::{Matrix3, RealField, UnitQuaternion, Vector3};
+use vip_fsw::consts::{SUGGESTED_ESTIMATOR_TIME_CONSTANT_S, SUGGESTED_SR_LAMBDA0, SUGGESTED_SR_MU};
+use vip_fsw::{BaselineController, CmgParams, FswParams, Mode, SensorFrame};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every method forwards to `System` with the caller's arguments unchanged, so
+// `System`'s guarantees are ours; the counter touches only a thread-local `Cell`.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Runs `f` and returns its result with the allocations it made on this thread.
+fn allocs_during<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = ALLOCS.with(Cell::get);
+    let r = f();
+    (r, ALLOCS.with(Cell::get) - before)
+}
+
+fn c<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+/// Parameters shaped like the reference configuration.
+fn params<T: RealField + Copy>() -> FswParams<T> {
+    let v = |x: f64, y: f64, z: f64| Vector3::new(c::<T>(x), c(y), c(z));
+    let (a, b) = (0.816497, 0.577350);
+    FswParams {
+        inertia_total_bus_kg_m2: Matrix3::from_diagonal(&v(978.0, 878.0, 603.6)),
+        bandwidth_hz: c(0.08),
+        damping_ratio: c(0.7),
+        rate_hz: c(100.0),
+        base_rate_hz: c(1000.0),
+        star_tracker_rate_hz: c(10.0),
+        estimator_time_constant_s: c(SUGGESTED_ESTIMATOR_TIME_CONSTANT_S),
+        cmg: CmgParams {
+            gimbal_axes_up: [v(a, 0.0, b), v(0.0, a, b), v(-a, 0.0, b), v(0.0, -a, b)],
+            spin_axes_at_zero_up: [v(0.0, 1.0, 0.0), v(-1.0, 0.0, 0.0), v(0.0, -1.0, 0.0), v(1.0, 0.0, 0.0)],
+            rotor_momentum_nms: c(20.0),
+            gimbal_rate_limit_rad_s: c(1.5),
+            sr_lambda0: c(SUGGESTED_SR_LAMBDA0),
+            sr_mu: c(SUGGESTED_SR_MU),
+        },
+    }
+}
+
+/// Frame `k` of a slowly turning bus, gimbals moving; every 997th frame carries NaNs.
+fn frame<T: RealField + Copy>(k: u64) -> SensorFrame<T> {
+    let t = k as f64 * 1e-3;
+    let q = UnitQuaternion::from_euler_angles(0.3 + 1e-3 * t, -0.2, 1.0).into_inner();
+    let w = [1e-3 * (0.2 * t).cos(), -5e-4, 2e-4].map(c::<T>);
+    let mut fr = SensorFrame::<T> {
+        tick: k,
+        time_s: c(t),
+        star_q_inertial_from_bus: [q.w, q.i, q.j, q.k].map(c::<T>),
+        star_fresh: k.is_multiple_of(100),
+        omega_bus_rad_s: w,
+        bus_gyro_fresh: true,
+        omega_up_rad_s: w,
+        up_gyro_fresh: true,
+        n_struts: 6,
+        struts_fresh: true,
+        gimbal_angle_rad: [0.1 * t.sin(), -0.2, 0.05 * t, 0.3].map(c::<T>),
+        ..SensorFrame::default()
+    };
+    if k.is_multiple_of(997) {
+        fr.omega_bus_rad_s = [T::zero() / T::zero(); 3];
+        fr.gimbal_angle_rad = [T::zero() / T::zero(); 4];
+    }
+    fr
+}
+
+fn step_allocates_nothing<T: RealField + Copy>() {
+    const STEPS: u64 = 10_000;
+    let p = params::<T>();
+    // Frames are built outside the measured region (the test's own math may allocate).
+    let frames: Vec<SensorFrame<T>> = (0..STEPS).map(frame::<T>).collect();
+    let mut ctl = BaselineController::new(&p).expect("valid parameters");
+    let (baseline_cmds, n) = allocs_during(|| {
+        let mut baseline = 0u64;
+        for fr in &frames {
+            let cmd = ctl.step(black_box(fr));
+            if black_box(cmd).mode == Mode::Baseline {
+                baseline += 1;
+            }
+        }
+        baseline
+    });
+    let t = ctl.telemetry();
+    println!(
+        "{}: {STEPS} steps, {} attitude updates, {baseline_cmds} commands in baseline mode, {n} allocations",
+        std::any::type_name::<T>(),
+        t.attitude_updates
+    );
+    assert_eq!(n, 0, "BaselineController::step allocated {n} times in {STEPS} calls");
+    assert_eq!(t.steps, STEPS);
+    assert_eq!(t.attitude_updates, STEPS / 10, "the attitude loop ran on its ticks");
+    assert!(baseline_cmds > STEPS - 20, "the loop did work: {baseline_cmds}");
+    assert!(t.invalid_gimbal_angles > 0 && ctl.estimator_telemetry().gyro_rejected > 0, "invalid inputs were exercised");
+}
+
+#[test]
+fn step_allocates_nothing_f64() {
+    step_allocates_nothing::<f64>();
+}
+
+#[test]
+fn step_allocates_nothing_f32() {
+    step_allocates_nothing::<f32>();
+}
+
+/// The detector works: a `vec!` is counted.
+#[test]
+fn positive_control_vec_counts() {
+    let (v, n) = allocs_during(|| black_box(vec![1.0f64; 16]));
+    assert_eq!(v.len(), 16);
+    assert_eq!(n, 1);
+}
