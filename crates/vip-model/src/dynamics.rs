@@ -129,8 +129,7 @@ pub struct PlantModel {
     /// Stuck-strut stabilisation.
     pub baumgarte: Baumgarte,
     bodies: BodyInverse,
-    lanes_small: lanes::Consts<{ lanes::N_SMALL }>,
-    lanes_all: lanes::Consts<MAX_STRUTS>,
+    lanes: lanes::StrutLanes,
 }
 
 /// Adds `x` to rows `at..at+3`.
@@ -168,7 +167,7 @@ impl PlantModel {
             let _ = struts.push(strut);
         }
         let inv = |m: &Matrix3<f64>| m.try_inverse().unwrap_or_else(Matrix3::zeros);
-        let (lanes_small, lanes_all) = (lanes::Consts::new(&struts), lanes::Consts::new(&struts));
+        let lanes = lanes::StrutLanes::new(&struts);
         Self {
             struts,
             mass_up_kg: cfg.up.body.mass_kg,
@@ -184,8 +183,7 @@ impl PlantModel {
                 inv_m_bus: 1.0 / cfg.bus.mass_kg,
                 inv_i_bus: inv(&cfg.bus.inertia_kg_m2),
             },
-            lanes_small,
-            lanes_all,
+            lanes,
         }
     }
 
@@ -236,10 +234,9 @@ impl PlantModel {
         mass: Option<&mut StrutMassSums>,
         outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
     ) -> GenVec {
-        let (f_up, m_up, f_bus, m_bus) = if self.struts.len() <= lanes::N_SMALL {
-            self.strut_loads(&self.lanes_small, up, bus, status, inputs, rows, mass, outs)
-        } else {
-            self.strut_loads(&self.lanes_all, up, bus, status, inputs, rows, mass, outs)
+        let (f_up, m_up, f_bus, m_bus) = match &self.lanes {
+            lanes::StrutLanes::Small(c) => self.strut_loads(c, up, bus, status, inputs, rows, mass, outs),
+            lanes::StrutLanes::All(c) => self.strut_loads(c, up, bus, status, inputs, rows, mass, outs),
         };
         let mut q = GenVec::zeros();
         let gyro_up = up.omega_body.cross(&mul3(&self.inertia_up, &up.omega_body));

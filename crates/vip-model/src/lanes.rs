@@ -9,7 +9,10 @@
 //! and the long dependency chain of one strut (square root, division, then the
 //! force laws) overlaps with the others'. Lane counts: [`N_SMALL`] for platforms of up
 //! to six struts, [`MAX_STRUTS`] otherwise; unused lanes repeat the last strut and are
-//! ignored.
+//! masked out of every sum.
+//!
+//! The two-piece mass matrix terms ([`add_mass`]) are new sums (see [`crate::mass`]),
+//! taken lane-parallel: equal to the direct products to rounding.
 
 use core::ops::{Add, Mul, Neg, Sub};
 
@@ -198,6 +201,24 @@ fn tr_mul3<const N: usize>(m: &Matrix3<f64>, v: &V<N>) -> V<N> {
         x: e(0, 0) * v.x + e(1, 0) * v.y + e(2, 0) * v.z,
         y: e(0, 1) * v.x + e(1, 1) * v.y + e(2, 1) * v.z,
         z: e(0, 2) * v.x + e(1, 2) * v.y + e(2, 2) * v.z,
+    }
+}
+
+/// The strut constants in as many lanes as the platform needs. (Without a heap there
+/// is no boxing the larger variant; the enum keeps one of the two, not both.)
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum StrutLanes {
+    /// Up to [`N_SMALL`] struts.
+    Small(Consts<N_SMALL>),
+    /// Up to [`MAX_STRUTS`].
+    All(Consts<MAX_STRUTS>),
+}
+
+impl StrutLanes {
+    /// For `struts`.
+    pub(crate) fn new(struts: &[Strut]) -> Self {
+        if struts.len() <= N_SMALL { StrutLanes::Small(Consts::new(struts)) } else { StrutLanes::All(Consts::new(struts)) }
     }
 }
 

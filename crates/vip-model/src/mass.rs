@@ -99,9 +99,9 @@ impl Ldl {
 
     /// Factorises in place. Fails if a pivot is not positive (or is NaN).
     ///
-    /// Row by row (`u_ij = l_ij d_j = a_ij - sum_{k<j} u_ik l_jk`), each row a
-    /// separate instance of [`ldl_row`] so that all loop bounds are constants and the
-    /// compiler unrolls them.
+    /// Row by row (`u_ij = l_ij d_j = a_ij - sum_{k<j} u_ik l_jk`), each row its own
+    /// monomorphised function so that all loop bounds are constants and the compiler
+    /// unrolls them.
     #[inline]
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let (a, inv_d) = (&mut self.a, &mut self.inv_d);
@@ -147,6 +147,7 @@ fn ldl_row<const I: usize>(a: &mut [[f64; NV]; NV], inv_d: &mut [f64; NV]) -> Re
     Ok(())
 }
 
+/// Valid after a successful [`Ldl::factor`].
 impl MassSolve for Ldl {
     #[inline]
     fn solve(&self, r: &GenVec) -> GenVec {
