@@ -13,9 +13,9 @@
 
 use std::hint::black_box;
 
-use nalgebra::{Matrix3, RealField, UnitQuaternion, Vector3};
-use vip_fsw::consts::{SUGGESTED_ESTIMATOR_TIME_CONSTANT_S, SUGGESTED_SR_LAMBDA0, SUGGESTED_SR_MU};
-use vip_fsw::{BaselineController, CmgParams, FswParams, Mode, SensorFrame};
+use fsw_sim::fsw_params::fsw_params;
+use nalgebra::{RealField, UnitQuaternion};
+use vip_fsw::{BaselineController, Mode, SensorFrame};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -23,29 +23,6 @@ use counting_alloc::allocs_during;
 
 fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
-}
-
-/// Parameters shaped like the reference configuration.
-fn params<T: RealField + Copy>() -> FswParams<T> {
-    let v = |x: f64, y: f64, z: f64| Vector3::new(c::<T>(x), c(y), c(z));
-    let (a, b) = (0.816497, 0.577350);
-    FswParams {
-        inertia_total_bus_kg_m2: Matrix3::from_diagonal(&v(978.0, 878.0, 603.6)),
-        bandwidth_hz: c(0.08),
-        damping_ratio: c(0.7),
-        rate_hz: c(100.0),
-        base_rate_hz: c(1000.0),
-        star_tracker_rate_hz: c(10.0),
-        estimator_time_constant_s: c(SUGGESTED_ESTIMATOR_TIME_CONSTANT_S),
-        cmg: CmgParams {
-            gimbal_axes_up: [v(a, 0.0, b), v(0.0, a, b), v(-a, 0.0, b), v(0.0, -a, b)],
-            spin_axes_at_zero_up: [v(0.0, 1.0, 0.0), v(-1.0, 0.0, 0.0), v(0.0, -1.0, 0.0), v(1.0, 0.0, 0.0)],
-            rotor_momentum_nms: c(20.0),
-            gimbal_rate_limit_rad_s: c(1.5),
-            sr_lambda0: c(SUGGESTED_SR_LAMBDA0),
-            sr_mu: c(SUGGESTED_SR_MU),
-        },
-    }
 }
 
 /// Frame `k` of a slowly turning bus, gimbals moving; every 997th frame carries NaNs.
@@ -76,7 +53,7 @@ fn frame<T: RealField + Copy>(k: u64) -> SensorFrame<T> {
 
 fn step_allocates_nothing<T: RealField + Copy>() {
     const STEPS: u64 = 10_000;
-    let p = params::<T>();
+    let p = fsw_params::<T>(&vip_tests::reference());
     // Frames are built outside the measured region (the test's own math may allocate).
     let frames: Vec<SensorFrame<T>> = (0..STEPS).map(frame::<T>).collect();
     let mut ctl = BaselineController::new(&p).expect("valid parameters");

@@ -42,46 +42,14 @@
 //! -4 %, which only the trajectory bound catches.
 //! The same loop runs with the controller in f32 (plant in f64).
 
+use fsw_sim::fsw_params::fsw_params;
 use nalgebra::{Matrix3, Quaternion, RealField, UnitQuaternion, Vector3};
-use vip_fsw::consts::{SUGGESTED_ESTIMATOR_TIME_CONSTANT_S, SUGGESTED_SR_LAMBDA0, SUGGESTED_SR_MU};
-use vip_fsw::{BaselineController, CmgParams, FswParams, Mode, SensorFrame};
-use vip_model::VipConfig;
+use vip_fsw::{BaselineController, FswParams, Mode, SensorFrame};
 use vip_tests::reference;
 
 const THETA0_DEG: f64 = 0.5;
 const THRESHOLD_DEG: f64 = 0.01;
 const DURATION_S: f64 = 40.0;
-
-/// Total inertia about the system centre of mass, bus frame: bus and up platform
-/// system, each with its parallel-axis term.
-fn total_inertia(cfg: &VipConfig) -> Matrix3<f64> {
-    let (mb, mu) = (cfg.bus.mass_kg, cfg.up.body.mass_kg);
-    let r_up = cfg.up.position_bus_m;
-    let com = r_up * (mu / (mb + mu));
-    let steiner = |m: f64, d: Vector3<f64>| (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m;
-    cfg.bus.inertia_kg_m2 + steiner(mb, -com) + cfg.up.body.inertia_kg_m2 + steiner(mu, r_up - com)
-}
-
-/// What the host does: the configuration into the flight software's parameters.
-fn params_from_config(cfg: &VipConfig) -> FswParams<f64> {
-    FswParams {
-        inertia_total_bus_kg_m2: total_inertia(cfg),
-        bandwidth_hz: cfg.controller.bandwidth_hz,
-        damping_ratio: cfg.controller.damping_ratio,
-        rate_hz: cfg.controller.rate_hz,
-        base_rate_hz: cfg.controller.fdi_rate_hz,
-        star_tracker_rate_hz: cfg.sensors.star_tracker_rate_hz,
-        estimator_time_constant_s: SUGGESTED_ESTIMATOR_TIME_CONSTANT_S,
-        cmg: CmgParams {
-            gimbal_axes_up: cfg.cmg.cmgs.map(|c| c.gimbal_axis),
-            spin_axes_at_zero_up: cfg.cmg.cmgs.map(|c| c.spin_axis_at_zero),
-            rotor_momentum_nms: cfg.cmg.rotor_momentum_nms,
-            gimbal_rate_limit_rad_s: cfg.cmg.gimbal_rate_limit_rad_s,
-            sr_lambda0: SUGGESTED_SR_LAMBDA0,
-            sr_mu: SUGGESTED_SR_MU,
-        },
-    }
-}
 
 fn to<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -89,27 +57,6 @@ fn to<T: RealField + Copy>(x: f64) -> T {
 
 fn back<T: RealField + Copy>(x: T) -> f64 {
     nalgebra::try_convert::<T, f64>(x).unwrap_or(f64::NAN)
-}
-
-fn params_as<T: RealField + Copy>(p: &FswParams<f64>) -> FswParams<T> {
-    let v = |v: Vector3<f64>| v.map(to::<T>);
-    FswParams {
-        inertia_total_bus_kg_m2: p.inertia_total_bus_kg_m2.map(to::<T>),
-        bandwidth_hz: to(p.bandwidth_hz),
-        damping_ratio: to(p.damping_ratio),
-        rate_hz: to(p.rate_hz),
-        base_rate_hz: to(p.base_rate_hz),
-        star_tracker_rate_hz: to(p.star_tracker_rate_hz),
-        estimator_time_constant_s: to(p.estimator_time_constant_s),
-        cmg: CmgParams {
-            gimbal_axes_up: p.cmg.gimbal_axes_up.map(v),
-            spin_axes_at_zero_up: p.cmg.spin_axes_at_zero_up.map(v),
-            rotor_momentum_nms: to(p.cmg.rotor_momentum_nms),
-            gimbal_rate_limit_rad_s: to(p.cmg.gimbal_rate_limit_rad_s),
-            sr_lambda0: to(p.cmg.sr_lambda0),
-            sr_mu: to(p.cmg.sr_mu),
-        },
-    }
 }
 
 /// The plant: rigid satellite with its CMGs (written from `docs/MODEL.md` section 6, not
@@ -175,7 +122,7 @@ struct Trace {
 }
 
 fn closed_loop<T: RealField + Copy>(p64: &FswParams<f64>) -> Trace {
-    let params = params_as::<T>(p64);
+    let params = fsw_params::<T>(&reference());
     let mut ctl = BaselineController::new(&params).expect("reference parameters are valid");
     let plant = Plant {
         j: p64.inertia_total_bus_kg_m2,
@@ -269,14 +216,14 @@ fn check(tr: &Trace, p: &FswParams<f64>, label: &str) {
 
 #[test]
 fn val_baseline_settling_f64() {
-    let p = params_from_config(&reference());
+    let p = fsw_params::<f64>(&reference());
     let tr = closed_loop::<f64>(&p);
     check(&tr, &p, "f64");
 }
 
 #[test]
 fn val_baseline_settling_f32() {
-    let p = params_from_config(&reference());
+    let p = fsw_params::<f64>(&reference());
     let tr = closed_loop::<f32>(&p);
     check(&tr, &p, "f32");
 }

@@ -6,9 +6,11 @@
 //!   analysis     linear analyses: modes
 //!   config       TOML configuration reader with key/value/reason errors
 //!   failures     failure sets given on the command line
+//!   fsw_params   the configuration into the flight software's parameters
 //! ```
 
 pub mod analysis;
 pub mod commands;
 pub mod config;
 pub mod failures;
+pub mod fsw_params;
