@@ -27,6 +27,15 @@ impl OdeState for PlantState {
     }
 }
 
+/// No extra state (a plant integrated alone).
+impl OdeState for () {
+    type Rate = ();
+    #[inline]
+    fn advanced(&self, _: &(), _: f64) -> Self {}
+    #[inline]
+    fn rate_plus_scaled(_: &(), _: &(), _: f64) {}
+}
+
 /// One RK4 step of `x' = f(t, x)` from `(t, x)` over `h`. `f` may fail; the first
 /// failure is returned.
 pub fn rk4<S: OdeState, E>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -> Result<S::Rate, E>) -> Result<S, E> {

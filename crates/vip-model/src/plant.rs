@@ -14,7 +14,7 @@ use crate::constraint::Baumgarte;
 use crate::consts::MAX_STRUTS;
 use crate::dynamics::{DynamicsError, Evaluation, Inputs, PlantModel};
 use crate::failure::{Failure, FailureError, FailureKind, FailureSchedule, StrutStatus};
-use crate::integrator::rk4_into;
+use crate::integrator::{OdeState, rk4_into};
 use crate::state::{PlantRate, PlantState};
 use crate::strut::StrutModel;
 
@@ -176,17 +176,29 @@ impl Plant {
 
     /// Advances by `h_s` with constant inputs.
     pub fn step(&mut self, h_s: f64, inputs: &Inputs) -> Result<(), StepError> {
-        self.step_loads(h_s, |_, _| inputs)
+        self.step_coupled(h_s, &mut (), |_, _, _| (inputs, ()))
     }
 
     /// Advances by `h_s`, the loads evaluated at every integrator stage by
     /// `loads(t, state)` (time-varying disturbances, state-dependent torques).
-    pub fn step_with(&mut self, h_s: f64, loads: impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
-        self.step_loads(h_s, loads)
+    pub fn step_with(&mut self, h_s: f64, mut loads: impl FnMut(f64, &PlantState) -> Inputs) -> Result<(), StepError> {
+        self.step_coupled(h_s, &mut (), |t, x, _| (loads(t, x), ()))
     }
 
-    /// [`Plant::step_with`] for loads given by value or by reference.
-    fn step_loads<I: Borrow<Inputs>>(&mut self, h_s: f64, mut loads: impl FnMut(f64, &PlantState) -> I) -> Result<(), StepError> {
+    /// Advances the plant and an `extra` state integrated with it in the same RK4
+    /// stages (the CMG gimbals): `f(t, plant, extra)` gives the loads on the plant and
+    /// the extra state's rate. Failure onsets split the step for both.
+    pub fn step_coupled<X, I>(
+        &mut self,
+        h_s: f64,
+        extra: &mut X,
+        mut f: impl FnMut(f64, &PlantState, &X) -> (I, X::Rate),
+    ) -> Result<(), StepError>
+    where
+        X: OdeState,
+        X::Rate: Default,
+        I: Borrow<Inputs>,
+    {
         if !(h_s.is_finite() && h_s > 0.0) {
             return Err(StepError::BadStep { h_s });
         }
@@ -194,7 +206,7 @@ impl Plant {
         let t_end = self.time_s + h_s;
         if !self.pending {
             // No onset can fall in this step: the loop below would do just this.
-            self.substep(t_end - self.time_s, &mut loads)?;
+            self.substep(t_end - self.time_s, extra, &mut f)?;
             self.time_s = t_end;
             return Ok(());
         }
@@ -205,7 +217,7 @@ impl Plant {
                 Some(t) if t < t_end - eps => t,
                 _ => t_end,
             };
-            self.substep(target - self.time_s, &mut loads)?;
+            self.substep(target - self.time_s, extra, &mut f)?;
             self.time_s = target;
             if target >= t_end {
                 break;
@@ -215,21 +227,49 @@ impl Plant {
         self.apply_due(eps)
     }
 
-    fn substep<I: Borrow<Inputs>>(&mut self, h: f64, loads: &mut impl FnMut(f64, &PlantState) -> I) -> Result<(), StepError> {
+    fn substep<X, I>(&mut self, h: f64, extra: &mut X, f: &mut impl FnMut(f64, &PlantState, &X) -> (I, X::Rate)) -> Result<(), StepError>
+    where
+        X: OdeState,
+        X::Rate: Default,
+        I: Borrow<Inputs>,
+    {
         let t0 = self.time_s;
         let model = &self.model;
         let status = self.status.get(..model.n_struts()).unwrap_or(&self.status);
-        let mut stages = [PlantRate::zero(); 4];
-        let mut next = rk4_into(&self.state, t0, h, &mut stages, |t, x, out| {
-            let inputs = loads(t, x);
-            model.rate_into(x, status, inputs.borrow(), out)
+        let mut stages = [Coupled { plant: PlantRate::zero(), extra: X::Rate::default() }; 4];
+        let start = Coupled { plant: self.state, extra: *extra };
+        let next = rk4_into(&start, t0, h, &mut stages, |t, x, out| {
+            let (inputs, extra_rate) = f(t, &x.plant, &x.extra);
+            out.extra = extra_rate;
+            model.rate_into(&x.plant, status, inputs.borrow(), &mut out.plant)
         })
         .map_err(|error| StepError::Dynamics { error, time_s: t0 })?;
-        next.normalise();
-        if !next.is_finite() {
+        let mut plant = next.plant;
+        plant.normalise();
+        if !plant.is_finite() {
             return Err(StepError::NonFinite { time_s: t0 });
         }
-        self.state = next;
+        self.state = plant;
+        *extra = next.extra;
         Ok(())
+    }
+}
+
+/// The plant's state with an extra state integrated alongside (or its rate).
+#[derive(Debug, Clone, Copy)]
+struct Coupled<P, X> {
+    plant: P,
+    extra: X,
+}
+
+impl<X: OdeState> OdeState for Coupled<PlantState, X> {
+    type Rate = Coupled<PlantRate, X::Rate>;
+    #[inline]
+    fn advanced(&self, r: &Self::Rate, h: f64) -> Self {
+        Coupled { plant: self.plant.advanced(&r.plant, h), extra: self.extra.advanced(&r.extra, h) }
+    }
+    #[inline]
+    fn rate_plus_scaled(a: &Self::Rate, b: &Self::Rate, w: f64) -> Self::Rate {
+        Coupled { plant: a.plant.plus_scaled(&b.plant, w), extra: X::rate_plus_scaled(&a.extra, &b.extra, w) }
     }
 }
