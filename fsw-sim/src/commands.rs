@@ -43,3 +43,58 @@ pub fn modes(config: &Path, fail: &[FailureSpec], bus: BusMode, strut_model: &st
     }
     Ok(())
 }
+
+/// `fsw-sim run`: runs the scenario, writes its outputs and report, prints the summary.
+pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
+    let scn = crate::scenario::load_scenario(scenario)?;
+    let dir = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(&scn.name));
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent:>3}% ({elapsed} elapsed, {eta} left)")
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} ({} s)", scn.name, scn.duration_s));
+    let result = crate::sim::run(&scn, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
+    bar.finish_and_clear();
+    crate::report::write_report(&dir)?;
+    let s = &result.summary;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{}", s.verdict)?;
+    writeln!(
+        out,
+        "stable: {}  settling: {}  pointing RMS/max (last 20 %): {:.5}/{:.5} deg  rate jitter: {:.3e} rad/s  rotor-band torque: {:.3e} N m",
+        s.figures.stable,
+        s.figures.settling_time_s.map_or("never".to_string(), |t| format!("{t:.2} s")),
+        s.figures.pointing_error_rms_deg,
+        s.figures.pointing_error_max_deg,
+        s.figures.rate_jitter_rms_rad_s,
+        s.figures.rotor_band_torque_rms_nm
+    )?;
+    writeln!(
+        out,
+        "{:.0} s simulated in {:.2} s ({:.0}x real time); outputs in {}",
+        s.sim_time_s,
+        s.wall_time_s,
+        s.speed_x_real_time,
+        dir.display()
+    )?;
+    if let Some(e) = &s.error {
+        anyhow::bail!(
+            "the run stopped early at t = {} s: {e} (partial outputs in {}, marked \"complete\": false)",
+            s.sim_time_s,
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// `fsw-sim compare`: a table and overlaid plots of several runs.
+pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join("compare"));
+    crate::report::compare(dirs, &out)?;
+    let table = crate::report::compare_table(dirs)?;
+    println!("{table}");
+    println!("plots and compare.md in {}", out.display());
+    Ok(())
+}

@@ -35,12 +35,32 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Runs a scenario (plant and flight software in one process) and writes
+    /// timeseries.csv, summary.json, plots and report.md.
+    Run {
+        /// Scenario file (e.g. scenarios/nominal.toml).
+        scenario: PathBuf,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Puts several runs side by side: a table and overlaid plots.
+    Compare {
+        /// Run directories written by `fsw-sim run`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write compare.md and the plots (default: out/compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Modes { config, fail, bus, strut_model, json } => fsw_sim::commands::modes(&config, &fail, bus, &strut_model, json),
+        Command::Run { scenario, out } => fsw_sim::commands::run(&scenario, out.as_deref()),
+        Command::Compare { dirs, out } => fsw_sim::commands::compare(&dirs, out.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

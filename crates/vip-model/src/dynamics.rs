@@ -11,7 +11,7 @@
 //! ```
 //! where `F_b,i`, `F_a,i` are the forces strut `i` applies to the up platform at `b_i`
 //! and to the bus at `a_i` (e), and `tau_*` its joint torques (e): see [`crate::strut`].
-//! Fractured struts drop out of every sum; stuck struts contribute joint friction and,
+//! Fractured struts drop out of every sum but for their end stops; stuck struts contribute joint friction and,
 //! in the two-piece model, inertia, while their axial force is the multiplier of
 //! [`crate::constraint`].
 
@@ -266,13 +266,23 @@ impl PlantModel {
         let two_piece = self.strut_model == StrutModel::TwoPiece;
         let st: [StrutStatus; N] = core::array::from_fn(|i| status.get(i).copied().unwrap_or_default());
         let actuator = X(core::array::from_fn(|i| inputs.strut_actuator_n.get(i).copied().unwrap_or(0.0)));
-        let detail = outs.is_some() || st.iter().any(|s| matches!(s, StrutStatus::Stuck { .. }));
+        let detail = outs.is_some() || st.iter().any(|s| *s != StrutStatus::Healthy);
         let ev = lanes::eval(consts, up, bus, actuator, st.map(|s| s == StrutStatus::Healthy), two_piece, detail);
+        // End-stop loads of fractured struts: on the up platform (force, moment) and
+        // on the bus (force, moment), e.
+        let mut stops = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for (i, (s, &st)) in self.struts.iter().zip(st.iter()).enumerate() {
             if let Some(d) = &ev.detail
                 && let Some(o) = outs.as_deref_mut().and_then(|o| o.get_mut(i))
             {
-                let (force_n, end_stop_force_n) = if st == StrutStatus::Healthy { (d.force.lane(i), d.stop.lane(i)) } else { (0.0, 0.0) };
+                let (force_n, end_stop_force_n) = match st {
+                    StrutStatus::Healthy => (d.force.lane(i), d.stop.lane(i)),
+                    StrutStatus::Fractured => {
+                        let stop = fractured_stop(s, d.length.lane(i), d.length_rate.lane(i));
+                        (stop, stop)
+                    }
+                    StrutStatus::Stuck { .. } => (0.0, 0.0),
+                };
                 *o = StrutOutput {
                     length_m: d.length.lane(i),
                     length_rate_m_s: d.length_rate.lane(i),
@@ -282,7 +292,17 @@ impl PlantModel {
                 };
             }
             match (st, &ev.detail) {
-                (StrutStatus::Fractured, _) => continue,
+                (StrutStatus::Fractured, Some(d)) => {
+                    // Only the tube's travel stops still act (see `fractured_stop`).
+                    let stop = fractured_stop(s, d.length.lane(i), d.length_rate.lane(i));
+                    if stop != 0.0 {
+                        let force_b = -(d.l_vec.lane(i) / d.length.lane(i)) * stop;
+                        stops.0 += force_b;
+                        stops.1 += d.arm_p.lane(i).cross(&force_b);
+                        stops.2 -= force_b;
+                        stops.3 -= d.arm_q.lane(i).cross(&force_b);
+                    }
+                }
                 (StrutStatus::Stuck { length_m }, Some(d)) => {
                     let (l_vec, l_vec_rate) = (d.l_vec.lane(i), d.l_vec_rate.lane(i));
                     let a_bias = strut::joint_bias_accel(bus, &d.arm_q.lane(i));
@@ -306,7 +326,7 @@ impl PlantModel {
         for a in active.iter_mut().skip(n) {
             *a = false;
         }
-        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = stops;
         for (i, _) in active.iter().enumerate().filter(|(_, a)| **a) {
             f_up += ev.force_b.lane(i);
             m_up += ev.torque_up.lane(i);
@@ -473,7 +493,7 @@ impl PlantModel {
     }
 
     /// Total mechanical energy: kinetic energy of bodies and strut parts, strain
-    /// energy of the healthy struts and of their end stops, J.
+    /// energy of the healthy struts and of the end stops (a fractured strut's too), J.
     pub fn energy(&self, state: &PlantState, status: &[StrutStatus]) -> f64 {
         let up = BodyFrame::new(&state.up);
         let bus = BodyFrame::new(&state.bus);
@@ -482,10 +502,12 @@ impl PlantModel {
             + 0.5 * self.mass_bus_kg * bus.velocity_m_s.norm_squared()
             + 0.5 * bus.omega_body.dot(&(self.inertia_bus * bus.omega_body));
         for (i, s) in self.struts.iter().enumerate() {
-            if status.get(i).copied().unwrap_or_default() == StrutStatus::Healthy {
+            let st = status.get(i).copied().unwrap_or_default();
+            if matches!(st, StrutStatus::Healthy | StrutStatus::Fractured) {
                 let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
                 let x = k.length_m - s.natural_length_m;
-                e += 0.5 * s.params.stiffness_n_m * x * x + strut::end_stop_energy(&s.params, x);
+                let spring = if st == StrutStatus::Healthy { 0.5 * s.params.stiffness_n_m * x * x } else { 0.0 };
+                e += spring + strut::end_stop_energy(&s.params, x);
             }
         }
         if self.strut_model == StrutModel::TwoPiece {
@@ -527,6 +549,17 @@ fn plant_rate(state: &PlantState, accel: &GenVec) -> PlantRate {
             angular_acceleration_rad_s2: part(9),
         },
     }
+}
+
+/// Axial force of a fractured strut, tension positive: only its end stops. The pieces
+/// stay on their joints and in their tube, so the tube's travel stops still bound the
+/// strut's length; everything else (spring, damper, actuator, joint friction, the
+/// parts' inertia) is gone. This is what ends the mechanism drift of a fractured
+/// platform: the mechanism direction is exactly the one that changes this strut's
+/// length.
+#[inline]
+fn fractured_stop(s: &Strut, length_m: f64, length_rate_m_s: f64) -> f64 {
+    strut::end_stop_force(&s.params, length_m - s.natural_length_m, length_rate_m_s)
 }
 
 #[cfg(test)]

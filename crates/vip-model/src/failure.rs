@@ -1,7 +1,8 @@
 //! Strut failure modes and their schedule.
 //!
-//! - **Fractured** from `t_f`: the strut transmits nothing (no spring, damper, actuator,
-//!   end stop, joint friction); in the two-piece model its parts leave the dynamics.
+//! - **Fractured** from `t_f`: no spring, damper, actuator or joint friction; in the
+//!   two-piece model its parts leave the dynamics. Only its end stops remain (the
+//!   pieces stay in their tube): they bound the mechanism drift of the platform.
 //! - **Stuck** from `t_f`: its length is frozen at `l* = l(t_f)`, a holonomic constraint
 //!   (see [`crate::constraint`]); its only force is the constraint force.
 //!

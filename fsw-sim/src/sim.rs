@@ -1,0 +1,340 @@
+//! The closed-loop simulation of one scenario in one process: plant (bus, up
+//! platform, struts), CMG cluster, sensors and the flight software.
+//!
+//! Timing: the plant advances by the scenario's step `h` (RK4, the CMG gimbals in the
+//! same stages, the rotor imbalance evaluated at every stage time). Every
+//! `k = 1 / (fdi_rate h)` plant steps is a base tick of the flight software: the
+//! sensors sample the plant, the flight software steps once and its gimbal-rate
+//! command is held until the next tick (zero-order hold). The figures of merit are
+//! sampled at the base tick; the time series is written at the output rate.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+use vip_fsw::{BaselineController, SensorFrame};
+use vip_model::cmg::{CmgCluster, CmgState};
+use vip_model::dynamics::Evaluation;
+use vip_model::sensors::{Measurements, SensorSuite};
+use vip_model::{Inputs, Plant, PlantState};
+
+use crate::fsw_params::fsw_params;
+use crate::metrics::{Figures, Metrics};
+use crate::scenario::Scenario;
+
+/// One failure as the summary lists it.
+#[derive(Debug, Clone, Serialize)]
+pub struct FailureRecord {
+    /// Strut id.
+    pub strut: u8,
+    /// `fractured` or `stuck`.
+    pub kind: &'static str,
+    /// Onset, s.
+    pub at: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario name (file stem).
+    pub scenario: String,
+    /// Configuration file.
+    pub config: String,
+    /// Number of struts.
+    pub n_struts: usize,
+    /// Strut fidelity.
+    pub strut_model: &'static str,
+    /// Controller.
+    pub controller: &'static str,
+    /// Noise seed.
+    pub seed: u64,
+    /// The failures.
+    pub failures: Vec<FailureRecord>,
+    /// Figures of merit (flattened).
+    #[serde(flatten)]
+    pub figures: Figures,
+    /// Simulated time reached, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run, s (not part of any determinism check).
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second.
+    pub speed_x_real_time: f64,
+    /// False if the run stopped early (see `error`).
+    pub complete: bool,
+    /// Why the run stopped early.
+    pub error: Option<String>,
+    /// One-sentence verdict.
+    pub verdict: String,
+}
+
+/// The time-series columns, in order (strut and gimbal columns expanded).
+pub fn columns(n_struts: usize) -> Vec<String> {
+    let mut c: Vec<String> = ["time_s", "att_err_x_deg", "att_err_y_deg", "att_err_z_deg", "rate_x_rad_s", "rate_y_rad_s", "rate_z_rad_s"]
+        .iter()
+        .chain(["up_dx_m", "up_dy_m", "up_dz_m", "up_rx_rad", "up_ry_rad", "up_rz_rad"].iter())
+        .map(|s| s.to_string())
+        .collect();
+    for i in 1..=n_struts {
+        c.push(format!("strut{i}_length_m"));
+        c.push(format!("strut{i}_force_n"));
+    }
+    for j in 1..=vip_model::consts::NUM_CMGS {
+        c.push(format!("gimbal{j}_angle_rad"));
+        c.push(format!("gimbal{j}_rate_rad_s"));
+    }
+    for s in ["bus_torque_x_nm", "bus_torque_y_nm", "bus_torque_z_nm", "bus_force_x_n", "bus_force_y_n", "bus_force_z_n"] {
+        c.push(s.to_string());
+    }
+    c.push("rotor_band_torque_rms_nm".into());
+    c.push("rate_jitter_rad_s".into());
+    c
+}
+
+/// The sensor frame the flight software receives.
+pub fn sensor_frame(m: &Measurements) -> SensorFrame<f64> {
+    let q = m.star_tracker.value;
+    let mut frame = SensorFrame::<f64> {
+        tick: m.tick,
+        time_s: m.t_s,
+        star_q_inertial_from_bus: [q.w, q.i, q.j, q.k],
+        star_fresh: m.star_tracker.fresh,
+        omega_bus_rad_s: m.bus_gyro_rad_s.value.into(),
+        bus_gyro_fresh: m.bus_gyro_rad_s.fresh,
+        omega_up_rad_s: m.up_gyro_rad_s.value.into(),
+        up_gyro_fresh: m.up_gyro_rad_s.fresh,
+        n_struts: u8::try_from(m.n_struts).unwrap_or(u8::MAX),
+        struts_fresh: m.strut_length_m.fresh,
+        gimbal_angle_rad: m.gimbal_angle_rad.value,
+        gimbal_rate_rad_s: m.gimbal_rate_rad_s.value,
+        ..SensorFrame::default()
+    };
+    frame.strut_length_m = m.strut_length_m.value;
+    frame.strut_force_n = m.strut_force_n.value;
+    frame
+}
+
+/// The initial state: the bus turned by the initial error from the target (identity),
+/// turning at the initial rate; the up platform rigidly with it at its reference pose.
+pub fn initial_state(reference: &PlantState, error_deg: [f64; 3], rate_deg_s: [f64; 3]) -> PlantState {
+    let q = UnitQuaternion::from_scaled_axis(Vector3::from(error_deg).map(f64::to_radians));
+    let w_body = Vector3::from(rate_deg_s).map(f64::to_radians);
+    let w_e = q * w_body;
+    let mut s = *reference;
+    s.bus.attitude = q.into_inner();
+    s.bus.omega_rad_s = w_body;
+    s.up.attitude = q.into_inner();
+    s.up.omega_rad_s = w_body;
+    s.up.position_m = q * reference.up.position_m;
+    s.up.velocity_m_s = w_e.cross(&s.up.position_m);
+    s
+}
+
+/// What a run produces in memory.
+pub struct RunResult {
+    /// The summary.
+    pub summary: Summary,
+}
+
+/// Runs `scn`. With `out`, writes `timeseries.csv` and `summary.json` there (the caller
+/// adds plots and the report). `progress` is called with the fraction done.
+pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+    let cfg = &scn.config;
+    let h = scn.step_s;
+    let started = Instant::now();
+    let mut plant = Plant::new(cfg, scn.strut_model, h);
+    for f in &scn.failures {
+        plant.schedule(*f).map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    plant.set_state(initial_state(plant.state(), scn.initial.attitude_error_deg, scn.initial.rate_deg_s));
+    let cluster = CmgCluster::new(&cfg.cmg, scn.disturbances.imbalance);
+    let mut gimbals = CmgState::default();
+    let mut sensors =
+        SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).map_err(|e| anyhow::anyhow!("sensors: {e}"))?;
+    let mut fsw = BaselineController::new(&fsw_params::<f64>(cfg)).map_err(|e| anyhow::anyhow!("flight software parameters: {e}"))?;
+    let base_hz = cfg.controller.fdi_rate_hz;
+    let per_tick = scn.steps_per_fsw_tick();
+    // Rows are written at base ticks: the output rate is capped at the monitor rate.
+    let ticks_per_row = (scn.steps_per_output() / per_tick).max(1);
+    let n_steps = scn.n_steps();
+    let n_struts = cfg.n_struts();
+    let slew_q = scn.slew.map(|s| UnitQuaternion::from_scaled_axis(Vector3::from(s.target_deg).map(f64::to_radians)));
+    let reference_error = scn
+        .initial
+        .attitude_error_deg
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt()
+        .max(scn.slew.map_or(0.0, |s| Vector3::from(s.target_deg).norm()));
+
+    let mut csv = match out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let path = dir.join("timeseries.csv");
+            let mut w = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
+            writeln!(w, "{}", columns(n_struts).join(","))?;
+            Some(w)
+        }
+        None => None,
+    };
+    let mut metrics = Metrics::new(scn.duration_s, base_hz);
+    let mut target = UnitQuaternion::identity();
+    let mut rate_cmd = [0.0; 4];
+    let mut band_sq = 0.0;
+    let mut band_n = 0u32;
+    let mut error: Option<String> = None;
+    let mut row = String::new();
+    for i in 0..=n_steps {
+        let t = plant.time_s();
+        if i.is_multiple_of(per_tick) {
+            let tick = i / per_tick;
+            if let (Some(s), Some(q)) = (scn.slew, slew_q)
+                && t + 1e-9 >= s.at_s
+                && target != q
+            {
+                target = q;
+                fsw.set_target(target);
+            }
+            let inputs = cmg_loads(&cluster, t, plant.state(), &gimbals);
+            let eval = match plant.evaluate(&inputs) {
+                Ok(e) => e,
+                Err(e) => {
+                    error = Some(e.to_string());
+                    break;
+                }
+            };
+            let m = sensors.sample(tick, t, plant.state(), &eval, &gimbals);
+            let cmd = fsw.step(&sensor_frame(m));
+            rate_cmd = cmd.gimbal_rate_cmd_rad_s;
+            let s = plant.state();
+            let err_deg = (target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
+            let filtered = metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
+            band_sq += filtered.rotor_band_torque_nm.powi(2);
+            band_n += 1;
+            if tick.is_multiple_of(ticks_per_row)
+                && let Some(w) = csv.as_mut()
+            {
+                let rms = (band_sq / f64::from(band_n.max(1))).sqrt();
+                (band_sq, band_n) = (0.0, 0);
+                format_row(&mut row, t, &err_deg, s, &plant, &eval, &gimbals, rms, filtered.rate_jitter_rad_s);
+                w.write_all(row.as_bytes())?;
+            }
+            if tick.is_multiple_of(1000) {
+                progress(i as f64 / n_steps as f64);
+            }
+        }
+        if i == n_steps {
+            break;
+        }
+        let cmd = rate_cmd;
+        let stepped = plant.step_coupled(h, &mut gimbals, |t, x, g| (cmg_loads(&cluster, t, x, g), cluster.rate(g, &cmd)));
+        if let Err(e) = stepped {
+            error = Some(e.to_string());
+            break;
+        }
+    }
+    progress(1.0);
+    if let Some(w) = csv.as_mut() {
+        w.flush()?;
+    }
+    let figures = metrics.finish(reference_error);
+    let wall = started.elapsed().as_secs_f64();
+    let sim_time = plant.time_s();
+    let summary = Summary {
+        scenario: scn.name.clone(),
+        config: scn.config_path.display().to_string(),
+        n_struts,
+        strut_model: scn.strut_model.name(),
+        controller: scn.controller.name(),
+        seed: scn.seed,
+        failures: scn.failures.iter().map(|f| FailureRecord { strut: f.strut, kind: f.kind.name(), at: f.at_s }).collect(),
+        verdict: verdict(&figures, error.as_deref(), &scn.failures),
+        figures,
+        sim_time_s: sim_time,
+        wall_time_s: wall,
+        speed_x_real_time: sim_time / wall.max(1e-9),
+        complete: error.is_none(),
+        error,
+    };
+    if let Some(dir) = out {
+        let path = dir.join("summary.json");
+        let mut f = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
+        serde_json::to_writer_pretty(&mut f, &summary)?;
+        writeln!(f)?;
+        f.flush()?;
+    }
+    Ok(RunResult { summary })
+}
+
+/// Loads on the up platform: CMG reaction torque plus rotor imbalance.
+fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState) -> Inputs {
+    let (f_imb, t_imb) = cluster.imbalance_up(t, g);
+    Inputs { force_up_n: f_imb, torque_up_nm: cluster.reaction_torque_up(g, &x.up.omega_rad_s) + t_imb, ..Inputs::default() }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn format_row(
+    row: &mut String,
+    t: f64,
+    err_deg: &Vector3<f64>,
+    s: &PlantState,
+    plant: &Plant,
+    eval: &Evaluation,
+    g: &CmgState,
+    band_rms: f64,
+    jitter: f64,
+) {
+    use std::fmt::Write as _;
+    row.clear();
+    let rel_pos = s.up_position_in_bus_m() - plant.model().up_position_bus_m;
+    let rel_rot = s.up_attitude_in_bus().scaled_axis();
+    let mut push = |x: f64| {
+        let _ = write!(row, "{x},");
+    };
+    push(t);
+    err_deg.iter().for_each(|x| push(*x));
+    s.bus.omega_rad_s.iter().for_each(|x| push(*x));
+    rel_pos.iter().chain(rel_rot.iter()).for_each(|x| push(*x));
+    for o in eval.struts.iter().take(eval.n_struts) {
+        push(o.length_m);
+        push(o.force_n);
+    }
+    for j in 0..vip_model::consts::NUM_CMGS {
+        push(g.gimbal_angle_rad[j]);
+        push(g.gimbal_rate_rad_s[j]);
+    }
+    eval.bus_torque_nm.iter().chain(eval.bus_force_n.iter()).for_each(|x| push(*x));
+    push(band_rms);
+    push(jitter);
+    row.pop();
+    row.push('\n');
+}
+
+fn verdict(f: &Figures, error: Option<&str>, failures: &[vip_model::Failure]) -> String {
+    let what = if failures.is_empty() {
+        "nominal platform".to_string()
+    } else {
+        failures.iter().map(|f| format!("strut {} {} at {} s", f.strut, f.kind, f.at_s)).collect::<Vec<_>>().join(", ")
+    };
+    if let Some(e) = error {
+        return format!("{what}: the run stopped early ({e}); the attitude is not stabilised.");
+    }
+    match (f.stable, f.settling_time_s) {
+        (true, Some(ts)) => format!(
+            "{what}: attitude stabilised, settled to 0.01 deg at {ts:.1} s; residual {:.4} deg RMS, rotor-band torque on the bus {:.3e} N m RMS.",
+            f.pointing_error_rms_deg, f.rotor_band_torque_rms_nm
+        ),
+        (true, None) => format!(
+            "{what}: attitude bounded ({:.4} deg max over the last 20 %) but not within 0.01 deg at the end.",
+            f.pointing_error_max_deg
+        ),
+        (false, _) => format!(
+            "{what}: attitude NOT stabilised: error {:.3} deg max over the last 20 % of the run, or growing.",
+            f.pointing_error_max_deg
+        ),
+    }
+}

@@ -1,0 +1,478 @@
+//! The scenario reader (`fsw_sim::scenario`): every shipped scenario loads, and
+//! every kind of bad scenario is refused with a message naming the file, the key,
+//! the value and the reason. Each bad file is `scenarios/nominal.toml` with one
+//! textual change, written to its own temporary directory next to a copy of the
+//! reference configuration; its `config` key points to the workspace's configuration
+//! by absolute path (unless the test is about `config`).
+
+use std::path::{Path, PathBuf};
+
+use fsw_sim::scenario::{ControllerKind, ScenarioError, StepLimit, StepLimits, load_scenario, parse_scenario};
+use vip_model::{FailureKind, StrutModel};
+use vip_tests::workspace_root;
+
+const NOMINAL_CONFIG_LINE: &str = "config = \"../config/vip-reference.toml\"\n";
+
+fn scenario_path(name: &str) -> PathBuf {
+    workspace_root().join("scenarios").join(name)
+}
+
+fn reference_config() -> PathBuf {
+    workspace_root().join("config").join("vip-reference.toml")
+}
+
+/// `scenarios/nominal.toml` as shipped.
+fn nominal_text() -> String {
+    let path = scenario_path("nominal.toml");
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `text` with the one occurrence of `from` replaced by `to` (fails if `from` does
+/// not occur exactly once, so that no test silently checks the nominal file).
+fn replace_once(text: &str, from: &str, to: &str) -> String {
+    assert_eq!(text.matches(from).count(), 1, "`{from}` must occur exactly once in the text");
+    text.replacen(from, to, 1)
+}
+
+/// The nominal scenario with its `config` key pointing to the workspace's
+/// reference configuration by absolute path.
+fn nominal() -> String {
+    let abs = reference_config();
+    replace_once(&nominal_text(), NOMINAL_CONFIG_LINE, &format!("config = '{}'\n", abs.display()))
+}
+
+/// A fresh temporary directory for test `name`, holding a copy of the reference
+/// configuration (`vip-reference.toml`).
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vip-scenario-rejections-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let copy = dir.join("vip-reference.toml");
+    std::fs::copy(reference_config(), &copy).unwrap_or_else(|e| panic!("{}: {e}", copy.display()));
+    dir
+}
+
+/// Writes `text` as `<name>.toml` in the test's own temporary directory.
+fn write_scenario(name: &str, text: &str) -> PathBuf {
+    let path = temp_dir(name).join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    path
+}
+
+/// The error of a scenario text that must be refused (read from a file).
+fn rejected(name: &str, text: &str) -> (PathBuf, ScenarioError) {
+    let path = write_scenario(name, text);
+    match load_scenario(&path) {
+        Ok(_) => panic!("the scenario was accepted:\n{text}"),
+        Err(e) => (path, e),
+    }
+}
+
+/// The message of a text that must be refused; checks it names the file and
+/// contains every one of `parts`.
+fn message(name: &str, text: &str, parts: &[&str]) -> String {
+    let (path, e) = rejected(name, text);
+    let m = e.to_string();
+    println!("{m}\n");
+    assert!(m.contains(&path.display().to_string()), "the message does not name the file:\n{m}");
+    for p in parts {
+        assert!(m.contains(p), "the message lacks `{p}`:\n{m}");
+    }
+    m
+}
+
+/// The nominal scenario with failures appended.
+fn with_failures(failures: &[(&str, &str, &str)]) -> String {
+    let mut text = nominal();
+    for (strut, kind, at) in failures {
+        text.push_str(&format!("\n[[failures]]\nstrut = {strut}\nkind = {kind}\nat = {at}\n"));
+    }
+    text
+}
+
+// ---------------------------------------------------------------------------
+// What is accepted
+// ---------------------------------------------------------------------------
+
+#[test]
+fn every_shipped_scenario_loads() {
+    let names = ["nominal", "fractured-strut-1", "stuck-strut-1", "slew", "octostrut-fractured-strut-1", "rigid-mount"];
+    for name in names {
+        let path = scenario_path(&format!("{name}.toml"));
+        let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.name, name);
+        assert_eq!(s.path, path);
+        assert_eq!(s.step_s, 0.0005, "{name}");
+        assert_eq!(s.strut_model, StrutModel::Massless, "{name}");
+        assert_eq!(s.controller, ControllerKind::Baseline, "{name}");
+        assert_eq!(s.seed, 1, "{name}");
+        assert_eq!(s.output_rate_hz, 100.0, "{name}");
+        assert!(s.disturbances.imbalance && s.disturbances.sensor_noise, "{name}");
+        assert_eq!(s.initial.rate_deg_s, [0.0; 3], "{name}");
+        assert_eq!(s.steps_per_fsw_tick(), 2, "{name}");
+        assert_eq!(s.steps_per_output(), 20, "{name}");
+        assert!(s.config_path.ends_with(if name.starts_with("octostrut") { "vip-octostrut.toml" } else { "vip-reference.toml" }));
+    }
+
+    let nominal = load_scenario(&scenario_path("nominal.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(nominal.duration_s, 120.0);
+    assert_eq!(nominal.n_steps(), 240_000);
+    assert_eq!(nominal.initial.attitude_error_deg, [0.5; 3]);
+    assert!(nominal.failures.is_empty() && nominal.slew.is_none());
+    assert_eq!(nominal.config.n_struts(), 6);
+
+    for (name, kind) in [("fractured-strut-1", FailureKind::Fractured), ("stuck-strut-1", FailureKind::Stuck)] {
+        let s = load_scenario(&scenario_path(&format!("{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.failures.len(), 1);
+        assert_eq!((s.failures[0].strut, s.failures[0].kind, s.failures[0].at_s), (1, kind, 20.0));
+        assert_eq!(s.duration_s, 120.0);
+        assert_eq!(s.failure_schedule().iter().count(), 1);
+    }
+
+    let slew = load_scenario(&scenario_path("slew.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(slew.duration_s, 60.0);
+    assert_eq!(slew.initial.attitude_error_deg, [0.0; 3]);
+    let sl = slew.slew.unwrap_or_else(|| panic!("slew.toml has a slew"));
+    assert_eq!((sl.target_deg, sl.at_s), ([0.0, 0.0, 2.0], 5.0));
+    assert!(slew.failures.is_empty());
+
+    let octo = load_scenario(&scenario_path("octostrut-fractured-strut-1.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(octo.config.n_struts(), 8);
+    assert_eq!((octo.failures[0].strut, octo.failures[0].kind, octo.failures[0].at_s), (1, FailureKind::Fractured, 20.0));
+
+    let rigid = load_scenario(&scenario_path("rigid-mount.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(rigid.duration_s, 60.0);
+    assert_eq!(rigid.failures.len(), 6);
+    for (i, f) in rigid.failures.iter().enumerate() {
+        assert_eq!((usize::from(f.strut), f.kind, f.at_s), (i + 1, FailureKind::Stuck, 0.0));
+    }
+}
+
+#[test]
+fn config_is_resolved_against_the_scenario_file() {
+    // The nominal text with its relative `config` pointing to the copy next to it.
+    let text = replace_once(&nominal_text(), NOMINAL_CONFIG_LINE, "config = \"vip-reference.toml\"\n");
+    let path = write_scenario("relative_config", &text);
+    let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.config_path, path.parent().unwrap_or_else(|| Path::new("")).join("vip-reference.toml"));
+    assert_eq!(s.name, "relative_config");
+
+    // parse_scenario resolves against the path it is given, without reading it.
+    let s = parse_scenario(&nominal_text(), &scenario_path("nominal.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.config_path.starts_with(workspace_root().join("scenarios")));
+    assert_eq!(s.config.n_struts(), 6);
+}
+
+#[test]
+fn optional_keys_and_the_two_piece_model() {
+    // No output_rate: 100 Hz.
+    let text = replace_once(&nominal(), "output_rate = 100.0\n", "");
+    let s = load_scenario(&write_scenario("default_output_rate", &text)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.output_rate_hz, 100.0);
+
+    // The two-piece model at the reference step.
+    let text = replace_once(&nominal(), "strut_model = \"massless\"", "strut_model = \"two-piece\"");
+    let s = load_scenario(&write_scenario("two_piece", &text)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.strut_model, StrutModel::TwoPiece);
+
+    // A failure exactly at the end of the run is within it.
+    let text = with_failures(&[("2", "\"stuck\"", "120.0")]);
+    let s = load_scenario(&write_scenario("failure_at_end", &text)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.failures.len(), 1);
+}
+
+#[test]
+fn step_limits_of_the_reference() {
+    let cfg = vip_tests::reference();
+    let limits = StepLimits::of(&cfg, StrutModel::Massless).unwrap_or_else(|e| panic!("{e}"));
+    let (binding, h_max) = limits.max_step();
+    assert_eq!(binding, StepLimit::EndStop);
+    assert!((h_max - 0.0005).abs() < 1e-12, "{h_max}");
+    let steps = limits.steps();
+    assert!((steps[2].1 - 0.002).abs() < 1e-12);
+    assert!((steps[3].1 - 1.0 / (10.0 * 6010.0 / 60.0)).abs() < 1e-12);
+    assert!(steps[0].1 > 0.0005, "flexible modes: {}", steps[0].1);
+}
+
+// ---------------------------------------------------------------------------
+// Schema: syntax, unknown, missing, wrongly typed keys
+// ---------------------------------------------------------------------------
+
+#[test]
+fn not_toml() {
+    let text = replace_once(&nominal(), "duration = 120.0\n", "duration = 120.0 s\n");
+    let (_, e) = rejected("not_toml", &text);
+    assert!(matches!(e, ScenarioError::Syntax(_)), "{e}");
+    message("not_toml", &text, &["duration", "120.0 s", "line 6"]);
+}
+
+#[test]
+fn unknown_key() {
+    let text = format!("colour = \"blue\"\n{}", nominal());
+    let (_, e) = rejected("unknown_key_top", &text);
+    assert!(matches!(e, ScenarioError::Schema(_)), "{e}");
+    assert_eq!(e.key().as_deref(), Some("colour"));
+    message("unknown_key_top", &text, &["colour = \"blue\"", "unknown field `colour`", "line 1, column 1"]);
+
+    let text = replace_once(&nominal(), "imbalance = true\n", "imbalance = true\nwind = true\n");
+    message("unknown_key_table", &text, &["disturbances.wind = true", "unknown field `wind`"]);
+
+    let text = with_failures(&[("1", "\"fractured\"", "20.0\nseverity = 0.5")]);
+    message("unknown_key_failure", &text, &["failures[0].severity = 0.5", "unknown field `severity`"]);
+}
+
+#[test]
+fn missing_key() {
+    let text = replace_once(&nominal(), "duration = 120.0\n", "");
+    let (_, e) = rejected("missing_duration", &text);
+    assert!(matches!(e, ScenarioError::Schema(_)), "{e}");
+    assert_eq!(e.key().as_deref(), Some("duration"));
+    message("missing_duration", &text, &["duration = <missing>", "missing field `duration`"]);
+
+    let text = replace_once(&nominal(), "rate_deg_s = [0.0, 0.0, 0.0]\n", "");
+    message("missing_rate", &text, &["initial.rate_deg_s = <missing>", "missing field `rate_deg_s`"]);
+
+    let start = nominal().find("[disturbances]").unwrap_or_else(|| panic!("nominal.toml has [disturbances]"));
+    let text = nominal()[..start].to_owned();
+    message("missing_table", &text, &["disturbances = <missing>", "missing field `disturbances`"]);
+
+    let text = format!("{}\n[[failures]]\nstrut = 1\nkind = \"stuck\"\n", nominal());
+    message("missing_failure_time", &text, &["failures[0].at = <missing>", "missing field `at`"]);
+}
+
+#[test]
+fn wrong_type() {
+    let text = replace_once(&nominal(), "seed = 1\n", "seed = -1\n");
+    message("negative_seed", &text, &["seed = -1", "u64"]);
+
+    let text = replace_once(&nominal(), "imbalance = true\n", "imbalance = \"yes\"\n");
+    message("string_bool", &text, &["disturbances.imbalance = \"yes\"", "expected a boolean"]);
+
+    let text = replace_once(&nominal(), "attitude_error_deg = [0.5, 0.5, 0.5]", "attitude_error_deg = [0.5, 0.5]");
+    message("short_vector", &text, &["initial.attitude_error_deg = [0.5, 0.5]", "invalid length 2"]);
+}
+
+// ---------------------------------------------------------------------------
+// Values
+// ---------------------------------------------------------------------------
+
+#[test]
+fn not_finite() {
+    let text = replace_once(&nominal(), "duration = 120.0\n", "duration = nan\n");
+    let (_, e) = rejected("nan_duration", &text);
+    assert!(matches!(e, ScenarioError::Invalid(_)), "{e}");
+    assert_eq!(e.key().as_deref(), Some("duration"));
+    message("nan_duration", &text, &["line 6, column 12", "duration = nan", "finite"]);
+
+    let text = replace_once(&nominal(), "attitude_error_deg = [0.5, 0.5, 0.5]", "attitude_error_deg = [0.5, inf, 0.5]");
+    message("inf_attitude", &text, &["initial.attitude_error_deg[1] = inf", "finite"]);
+
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = -inf\n");
+    message("inf_step", &text, &["step = -inf", "finite"]);
+
+    let text = with_failures(&[("1", "\"stuck\"", "nan")]);
+    message("nan_failure_time", &text, &["failures[0].at = nan", "finite"]);
+}
+
+#[test]
+fn duration_not_positive() {
+    for (name, v) in [("zero_duration", "0.0"), ("negative_duration", "-5.0")] {
+        let text = replace_once(&nominal(), "duration = 120.0\n", &format!("duration = {v}\n"));
+        message(name, &text, &[&format!("duration = {v}"), "must be positive"]);
+    }
+}
+
+#[test]
+fn step_not_positive() {
+    for (name, v) in [("zero_step", "0.0"), ("negative_step", "-0.0005")] {
+        let text = replace_once(&nominal(), "step = 0.0005\n", &format!("step = {v}\n"));
+        message(name, &text, &[&format!("step = {v}"), "must be positive"]);
+    }
+}
+
+#[test]
+fn unknown_strut() {
+    let text = with_failures(&[("0", "\"fractured\"", "20.0")]);
+    message("strut_zero", &text, &["failures[0].strut = 0", "strut 0 does not exist", "struts 1 to 6"]);
+
+    let text = with_failures(&[("7", "\"fractured\"", "20.0")]);
+    message("strut_seven", &text, &["failures[0].strut = 7", "strut 7 does not exist", "struts 1 to 6"]);
+
+    let text = with_failures(&[("300", "\"stuck\"", "20.0")]);
+    message("strut_300", &text, &["failures[0].strut = 300", "does not exist"]);
+
+    // Strut 7 exists on the eight-strut platform, strut 9 does not.
+    let octo = workspace_root().join("config").join("vip-octostrut.toml");
+    let base = replace_once(&nominal(), &reference_config().display().to_string(), &octo.display().to_string());
+    let text = format!("{base}\n[[failures]]\nstrut = 7\nkind = \"stuck\"\nat = 1.0\n");
+    load_scenario(&write_scenario("octo_strut_seven", &text)).unwrap_or_else(|e| panic!("{e}"));
+    let text = format!("{base}\n[[failures]]\nstrut = 9\nkind = \"stuck\"\nat = 1.0\n");
+    message("octo_strut_nine", &text, &["failures[0].strut = 9", "struts 1 to 8"]);
+}
+
+#[test]
+fn unknown_failure_kind() {
+    let text = with_failures(&[("1", "\"broken\"", "20.0")]);
+    message("unknown_kind", &text, &["failures[0].kind = \"broken\"", "unknown failure kind", "\"fractured\" or \"stuck\""]);
+}
+
+#[test]
+fn negative_failure_time() {
+    let text = with_failures(&[("1", "\"fractured\"", "-1.0")]);
+    message("negative_failure_time", &text, &["failures[0].at = -1.0", "not negative"]);
+}
+
+#[test]
+fn failure_beyond_the_duration() {
+    let text = with_failures(&[("1", "\"fractured\"", "20.0"), ("2", "\"stuck\"", "130.0")]);
+    message("failure_beyond", &text, &["failures[1].at = 130.0", "beyond the end of the run", "duration = 120 s"]);
+}
+
+#[test]
+fn duplicate_failure() {
+    let text = with_failures(&[("1", "\"fractured\"", "20.0"), ("1", "\"fractured\"", "30.0")]);
+    message("twice_fractured", &text, &["failures[1].strut = 1", "already fails (fractured)", "fails at most once", "failures[0]"]);
+
+    let text = with_failures(&[("2", "\"stuck\"", "10.0"), ("3", "\"stuck\"", "10.0"), ("2", "\"fractured\"", "20.0")]);
+    message("stuck_and_fractured", &text, &["failures[2].strut = 2", "already fails (stuck)", "cannot be both fractured and stuck"]);
+}
+
+#[test]
+fn unknown_strut_model() {
+    let text = replace_once(&nominal(), "strut_model = \"massless\"", "strut_model = \"rigid\"");
+    let (_, e) = rejected("unknown_strut_model", &text);
+    assert_eq!(e.key().as_deref(), Some("strut_model"));
+    message("unknown_strut_model", &text, &["strut_model = \"rigid\"", "unknown strut model", "\"massless\" or \"two-piece\""]);
+}
+
+#[test]
+fn unknown_controller() {
+    let text = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"pid\"");
+    message("unknown_controller", &text, &["controller = \"pid\"", "unknown controller", "\"baseline\""]);
+}
+
+#[test]
+fn fault_aware_controller_not_available_yet() {
+    let text = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"fault-aware\"");
+    message("fault_aware", &text, &["controller = \"fault-aware\"", "comes with the fault-aware flight software; not available yet"]);
+}
+
+#[test]
+fn output_rate_not_dividing_the_step_rate() {
+    let text = replace_once(&nominal(), "output_rate = 100.0\n", "output_rate = 300.0\n");
+    message("output_rate_300", &text, &["output_rate = 300.0", "must divide the step rate", "2000 Hz"]);
+
+    let text = replace_once(&nominal(), "output_rate = 100.0\n", "output_rate = 4000.0\n");
+    message("output_rate_fast", &text, &["output_rate = 4000.0", "must divide the step rate"]);
+
+    let text = replace_once(&nominal(), "output_rate = 100.0\n", "output_rate = 0.0\n");
+    message("output_rate_zero", &text, &["output_rate = 0.0", "must be positive"]);
+
+    // Another step: 1 / 0.0002 s = 5000 Hz, which 3000 Hz does not divide.
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.0002\n");
+    let text = replace_once(&text, "output_rate = 100.0\n", "output_rate = 3000.0\n");
+    message("output_rate_3000", &text, &["output_rate = 3000.0", "5000 Hz"]);
+}
+
+#[test]
+fn slew_outside_the_run() {
+    for (name, at) in [("slew_negative", "-1.0"), ("slew_at_end", "120.0"), ("slew_after_end", "200.0")] {
+        let text = format!("{}\n[slew]\ntarget_deg = [0.0, 0.0, 5.0]\nat = {at}\n", nominal());
+        message(name, &text, &[&format!("slew.at = {at}"), "0 <= at < duration = 120 s"]);
+    }
+    let text = format!("{}\n[slew]\ntarget_deg = [0.0, 0.0, 5.0]\nat = 10.0\n", nominal());
+    let s = load_scenario(&write_scenario("slew_inside", &text)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.slew.map(|s| s.at_s), Some(10.0));
+}
+
+#[test]
+fn step_not_dividing_the_fsw_tick() {
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.0004\n");
+    message(
+        "step_0_0004",
+        &text,
+        &["step = 0.0004", "must divide the flight software's base tick", "fdi_rate_hz", "0.001 s", "every k plant steps"],
+    );
+}
+
+#[test]
+fn step_larger_than_the_dynamics_allow() {
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.002\n");
+    let (_, e) = rejected("step_0_002", &text);
+    assert_eq!(e.key().as_deref(), Some("step"));
+    message(
+        "step_0_002",
+        &text,
+        &[
+            "step = 0.002",
+            "step larger than the fastest dynamics allow",
+            "h_max = 0.000500 s",
+            "the end-stop contact limit binds",
+            "w_stop = 1000.000 rad/s",
+        ],
+    );
+
+    // With soft end stops (a modified copy of the configuration) the rotor band binds.
+    let dir = temp_dir("soft_end_stops");
+    let config = std::fs::read_to_string(reference_config()).unwrap_or_else(|e| panic!("{e}"));
+    let config = replace_once(&config, "stroke_limit = 0.01        # m", "end_stop_stiffness = 1.0e5\nstroke_limit = 0.01        # m");
+    std::fs::write(dir.join("soft.toml"), config).unwrap_or_else(|e| panic!("{e}"));
+    let text = replace_once(&nominal_text(), NOMINAL_CONFIG_LINE, "config = \"soft.toml\"\n");
+    let text = replace_once(&text, "step = 0.0005\n", "step = 0.001\n");
+    let path = dir.join("soft_end_stops.toml");
+    std::fs::write(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let m = match load_scenario(&path) {
+        Ok(_) => panic!("the scenario was accepted"),
+        Err(e) => e.to_string(),
+    };
+    println!("{m}\n");
+    for p in ["step = 0.001", "h_max = 0.000998 s", "the rotor band limit binds", "f_rotor_max = 100.167 Hz"] {
+        assert!(m.contains(p), "the message lacks `{p}`:\n{m}");
+    }
+}
+
+#[test]
+fn config_errors_are_wrapped() {
+    // A configuration that does not exist.
+    let text = replace_once(&nominal_text(), NOMINAL_CONFIG_LINE, "config = \"no-such-config.toml\"\n");
+    let (_, e) = rejected("missing_config", &text);
+    assert!(matches!(e, ScenarioError::Config(_)), "{e}");
+    assert_eq!(e.key().as_deref(), Some("config"));
+    message(
+        "missing_config",
+        &text,
+        &["line 5, column 10: config = \"no-such-config.toml\": ", "no-such-config.toml: cannot read the configuration file"],
+    );
+
+    // A configuration the configuration reader refuses: its message, inside.
+    let dir = temp_dir("bad_config");
+    let config = std::fs::read_to_string(reference_config()).unwrap_or_else(|e| panic!("{e}"));
+    let config = replace_once(&config, "mass = 60.0\n", "mass = -60.0\n");
+    std::fs::write(dir.join("bad.toml"), config).unwrap_or_else(|e| panic!("{e}"));
+    let text = replace_once(&nominal_text(), NOMINAL_CONFIG_LINE, "config = \"bad.toml\"\n");
+    let path = dir.join("bad_config.toml");
+    std::fs::write(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let m = match load_scenario(&path) {
+        Ok(_) => panic!("the scenario was accepted"),
+        Err(e) => e.to_string(),
+    };
+    println!("{m}\n");
+    let config_message = match fsw_sim::config::load_config(&dir.join("bad.toml")) {
+        Ok(_) => panic!("the configuration was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(m.contains(&format!("config = \"bad.toml\": {config_message}")), "{m}");
+    assert!(m.contains("up_platform.mass"), "{m}");
+}
+
+#[test]
+fn scenario_file_that_cannot_be_read() {
+    let path = temp_dir("unreadable").join("absent.toml");
+    match load_scenario(&path) {
+        Ok(_) => panic!("an absent file was accepted"),
+        Err(e) => {
+            let m = e.to_string();
+            assert!(m.contains("absent.toml: cannot read the scenario file"), "{m}");
+        }
+    }
+}
