@@ -9,8 +9,8 @@
 //!   low-passed at 120 Hz (the band around the 100 Hz rotors);
 //! - disturbance torque: the same torque high-passed at 1 Hz (all but the control torque).
 //!
-//! Windowed figures (`*_rms`, `pointing_error_*`) are taken over the last 20 % of the
-//! run. Definitions of `stable` and `settling_time_s` are in `docs/results.md` and
+//! Windowed figures (`*_rms`, `pointing_error_*`, `max_bus_disturbance_torque_nm`) are
+//! taken over the last 20 % of the run, after any failure of the shipped scenarios. Definitions of `stable` and `settling_time_s` are in `docs/results.md` and
 //! [`Metrics::finish`].
 
 use nalgebra::Vector3;
@@ -104,8 +104,6 @@ impl Rms {
 pub const SETTLING_THRESHOLD_DEG: f64 = 0.01;
 /// Fraction of the run at its end over which the windowed figures are taken.
 pub const WINDOW_FRACTION: f64 = 0.2;
-/// Filter start-up excluded from the disturbance maximum, s.
-pub const FILTER_SETTLE_S: f64 = 1.0;
 
 /// Online figures of merit.
 #[derive(Debug, Clone)]
@@ -153,7 +151,7 @@ pub struct Figures {
     pub rate_jitter_rms_rad_s: f64,
     /// RMS of the 80-120 Hz bus torque norm over the last 20 %, N m.
     pub rotor_band_torque_rms_nm: f64,
-    /// Maximum of the > 1 Hz bus torque norm after the first second, N m.
+    /// Maximum of the > 1 Hz bus torque norm over the last 20 %, N m.
     pub max_bus_disturbance_torque_nm: f64,
 }
 
@@ -196,10 +194,8 @@ impl Metrics {
         let jitter = self.jitter.push(rate_rad_s).norm();
         let band = self.band.push(bus_torque_nm).norm();
         let dist = self.disturbance.push(bus_torque_nm).norm();
-        if t_s >= FILTER_SETTLE_S {
-            self.max_disturbance = self.max_disturbance.max(dist);
-        }
         if t_s >= (1.0 - WINDOW_FRACTION) * self.duration_s {
+            self.max_disturbance = self.max_disturbance.max(dist);
             self.pointing.push(e);
             self.pointing_max = self.pointing_max.max(e);
             self.jitter_rms.push(jitter);

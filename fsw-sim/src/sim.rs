@@ -186,6 +186,7 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
     let mut rate_cmd = [0.0; 4];
     let mut band_sq = 0.0;
     let mut band_n = 0u32;
+    let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
     let mut error: Option<String> = None;
     let mut row = String::new();
     for i in 0..=n_steps {
@@ -231,7 +232,25 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
             break;
         }
         let cmd = rate_cmd;
-        let stepped = plant.step_coupled(h, &mut gimbals, |t, x, g| (cmg_loads(&cluster, t, x, g), cluster.rate(g, &cmd)));
+        // The rotor phases at the RK4 stage times t, t + h/2, t + h, from one set of
+        // phasors turned on; any other time (a step split at a failure onset) directly.
+        let t0 = plant.time_s();
+        let p0 = cluster.rotor_phasors(t0);
+        let turn = |p: &[(f64, f64); 4], r: &[(f64, f64); 4]| {
+            core::array::from_fn(|j| (p[j].0 * r[j].0 - p[j].1 * r[j].1, p[j].1 * r[j].0 + p[j].0 * r[j].1))
+        };
+        let stages = [p0, turn(&p0, &half_turn), turn(&p0, &full_turn)];
+        let stepped = plant.step_coupled(h, &mut gimbals, |t, x, g| {
+            let k = (t - t0) / h;
+            let phasors = match k {
+                _ if k.abs() < 1e-9 => stages[0],
+                _ if (k - 0.5).abs() < 1e-9 => stages[1],
+                _ if (k - 1.0).abs() < 1e-9 => stages[2],
+                _ => cluster.rotor_phasors(t),
+            };
+            let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &x.up.omega_rad_s);
+            (Inputs { force_up_n, torque_up_nm, ..Inputs::default() }, cluster.rate(g, &cmd))
+        });
         if let Err(e) = stepped {
             error = Some(e.to_string());
             break;
@@ -272,8 +291,8 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
 
 /// Loads on the up platform: CMG reaction torque plus rotor imbalance.
 fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState) -> Inputs {
-    let (f_imb, t_imb) = cluster.imbalance_up(t, g);
-    Inputs { force_up_n: f_imb, torque_up_nm: cluster.reaction_torque_up(g, &x.up.omega_rad_s) + t_imb, ..Inputs::default() }
+    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
+    Inputs { force_up_n, torque_up_nm, ..Inputs::default() }
 }
 
 #[allow(clippy::too_many_arguments)]

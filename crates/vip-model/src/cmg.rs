@@ -316,28 +316,70 @@ impl CmgCluster {
     /// up platform system's centre of mass and the torque about it, up frame. Zero when
     /// the imbalance is off.
     pub fn imbalance_up(&self, t_s: f64, state: &CmgState) -> (Vector3<f64>, Vector3<f64>) {
+        if !self.imbalance {
+            return (Vector3::zeros(), Vector3::zeros());
+        }
+        self.imbalance_with(&self.rotor_phasors(t_s), &self.torque_axes(state))
+    }
+
+    /// `(cos, sin)` of each rotor's phase `Omega_j t + phi_j` at `t_s`.
+    pub fn rotor_phasors(&self, t_s: f64) -> [(f64, f64); NUM_CMGS] {
+        core::array::from_fn(|j| {
+            let (omega, phi) = (self.rotor_speed_rad_s.get(j).copied().unwrap_or(0.0), self.rotor_phase_rad.get(j).copied().unwrap_or(0.0));
+            let (sin, cos) = libm::sincos(omega * t_s + phi);
+            (cos, sin)
+        })
+    }
+
+    /// Each rotor's phasor turned on by `dt_s`: `(cos, sin)` of `Omega_j dt`, to advance
+    /// [`CmgCluster::rotor_phasors`] without new trigonometry.
+    pub fn rotor_turn(&self, dt_s: f64) -> [(f64, f64); NUM_CMGS] {
+        core::array::from_fn(|j| {
+            let (sin, cos) = libm::sincos(self.rotor_speed_rad_s.get(j).copied().unwrap_or(0.0) * dt_s);
+            (cos, sin)
+        })
+    }
+
+    /// The imbalance loads for given rotor phasors and torque axes.
+    pub fn imbalance_with(&self, phasors: &[(f64, f64); NUM_CMGS], torque_axes: &[Vector3<f64>; NUM_CMGS]) -> (Vector3<f64>, Vector3<f64>) {
         let (mut force, mut torque) = (Vector3::zeros(), Vector3::zeros());
         if !self.imbalance {
             return (force, torque);
         }
-        let torque_axes = self.torque_axes(state);
         for j in 0..NUM_CMGS {
-            let (Some(g), Some(w), Some(p), Some(omega), Some(phi)) = (
-                self.gimbal_axis.get(j),
-                torque_axes.get(j),
-                self.position_up_m.get(j),
-                self.rotor_speed_rad_s.get(j),
-                self.rotor_phase_rad.get(j),
-            ) else {
+            let (Some(g), Some(w), Some(p), Some(omega), Some((cos, sin))) =
+                (self.gimbal_axis.get(j), torque_axes.get(j), self.position_up_m.get(j), self.rotor_speed_rad_s.get(j), phasors.get(j))
+            else {
                 continue;
             };
-            let (sin, cos) = libm::sincos(omega * t_s + phi);
-            let r = g * cos + w * sin;
+            let r = g * *cos + w * *sin;
             let w2 = omega * omega;
             let f = r * (self.static_imbalance_kg_m * w2);
             force += f;
             torque += r * (self.dynamic_imbalance_kg_m2 * w2) + p.cross(&f);
         }
         (force, torque)
+    }
+
+    /// Everything the cluster applies to the up platform, `(force_up_n, torque_up_nm)`:
+    /// the reaction torque `-h' - omega x h` plus the imbalance for the rotor phasors
+    /// given. The same as [`CmgCluster::reaction_torque_up`] plus
+    /// [`CmgCluster::imbalance_up`], with the gimbal trigonometry done once.
+    pub fn loads_up(
+        &self,
+        phasors: &[(f64, f64); NUM_CMGS],
+        state: &CmgState,
+        omega_up_rad_s: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let spin = self.spin_axes(state);
+        let mut torque_axes = spin;
+        for (o, g) in torque_axes.iter_mut().zip(self.gimbal_axis.iter()) {
+            *o = g.cross(o);
+        }
+        let h = spin.iter().fold(Vector3::zeros(), |acc, s| acc + s) * self.rotor_momentum_nms;
+        let h_rate = torque_axes.iter().zip(state.gimbal_rate_rad_s.iter()).fold(Vector3::zeros(), |acc, (t, r)| acc + t * *r)
+            * self.rotor_momentum_nms;
+        let (force, imbalance) = self.imbalance_with(phasors, &torque_axes);
+        (force, -h_rate - omega_up_rad_s.cross(&h) + imbalance)
     }
 }
