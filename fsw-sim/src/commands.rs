@@ -36,6 +36,13 @@ pub fn modes(config: &Path, fail: &[FailureSpec], bus: BusMode, strut_model: &st
         failures
     )?;
     writeln!(out, "zero modes (rigid-body and mechanism): {}", result.zero_modes)?;
+    if bus == BusMode::Fixed {
+        // With the bus held, every zero mode is a mechanism of the up platform.
+        for i in 0..und.zero_modes {
+            let shape: Vec<f64> = und.shapes.column(i).iter().cloned().collect();
+            writeln!(out, "  mechanism {}: {}", i + 1, modes::describe_shape(&shape, radius))?;
+        }
+    }
     writeln!(out, "{:>3}  {:>14}  {:>13}  dominant motion (undamped shape)", "#", "frequency [Hz]", "damping ratio")?;
     for (i, m) in result.modes.iter().enumerate() {
         let shape: Vec<f64> = und.shapes.column(und.zero_modes + i).iter().cloned().collect();
@@ -96,5 +103,33 @@ pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Resul
     let table = crate::report::compare_table(dirs)?;
     println!("{table}");
     println!("plots and compare.md in {}", out.display());
+    Ok(())
+}
+
+/// `fsw-sim bench`: simulated seconds per wall second of the whole closed loop (plant,
+/// CMGs, sensors, flight software, figures of merit; no files), per strut model,
+/// median of `repeat` runs on one core.
+pub fn bench(scenario: &Path, repeat: usize) -> anyhow::Result<()> {
+    let mut scn = crate::scenario::load_scenario(scenario)?;
+    let repeat = repeat.max(1);
+    println!("{}: {} s simulated per run, step {} s, {} runs per strut model", scn.name, scn.duration_s, scn.step_s, repeat);
+    for model in [StrutModel::Massless, StrutModel::TwoPiece] {
+        scn.strut_model = model;
+        let mut speeds = Vec::with_capacity(repeat);
+        for _ in 0..repeat {
+            let r = crate::sim::run(&scn, None, |_| {})?;
+            speeds.push(r.summary.speed_x_real_time);
+        }
+        speeds.sort_by(|a, b| a.total_cmp(b));
+        let median = speeds[speeds.len() / 2];
+        println!(
+            "{:>9}: median {:.0}x real time (min {:.0}x, max {:.0}x), {:.2} us per plant step",
+            model.name(),
+            median,
+            speeds[0],
+            speeds[speeds.len() - 1],
+            1e6 * scn.step_s / median
+        );
+    }
     Ok(())
 }

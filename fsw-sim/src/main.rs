@@ -44,6 +44,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Measures the closed-loop speed (simulated seconds per wall second) of a
+    /// scenario for each strut model, without writing outputs.
+    Bench {
+        /// Scenario file.
+        scenario: PathBuf,
+        /// Runs per strut model (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
     /// Puts several runs side by side: a table and overlaid plots.
     Compare {
         /// Run directories written by `fsw-sim run`.
@@ -60,6 +69,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Modes { config, fail, bus, strut_model, json } => fsw_sim::commands::modes(&config, &fail, bus, &strut_model, json),
         Command::Run { scenario, out } => fsw_sim::commands::run(&scenario, out.as_deref()),
+        Command::Bench { scenario, repeat } => fsw_sim::commands::bench(&scenario, repeat),
         Command::Compare { dirs, out } => fsw_sim::commands::compare(&dirs, out.as_deref()),
     };
     match result {

@@ -326,7 +326,11 @@ impl CmgCluster {
     pub fn rotor_phasors(&self, t_s: f64) -> [(f64, f64); NUM_CMGS] {
         core::array::from_fn(|j| {
             let (omega, phi) = (self.rotor_speed_rad_s.get(j).copied().unwrap_or(0.0), self.rotor_phase_rad.get(j).copied().unwrap_or(0.0));
-            let (sin, cos) = libm::sincos(omega * t_s + phi);
+            // Reduce the phase to [0, 2 pi) first: after minutes at 600 rad/s the raw
+            // argument is 1e5 rad, where sincos takes its slow reduction path.
+            let x = omega * t_s + phi;
+            let x = x - core::f64::consts::TAU * libm::floor(x / core::f64::consts::TAU);
+            let (sin, cos) = libm::sincos(x);
             (cos, sin)
         })
     }

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Regenerates the figures and tables of docs/results.md: runs the shipped scenarios
+# and puts them side by side. Run from anywhere: bash docs/make-figures.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -p fsw-sim
+sim=target/release/fsw-sim
+for s in nominal fractured-strut-1 stuck-strut-1 octostrut-fractured-strut-1 rigid-mount \
+         nominal-slew fractured-strut-1-slew stuck-strut-1-slew nominal-quiet stuck-strut-1-quiet; do
+  "$sim" run "scenarios/$s.toml" --out "out/$s"
+done
+"$sim" compare out/nominal out/fractured-strut-1 out/stuck-strut-1 out/octostrut-fractured-strut-1 out/rigid-mount --out docs/figures/hold
+"$sim" compare out/nominal out/nominal-quiet out/stuck-strut-1 out/stuck-strut-1-quiet --out docs/figures/jitter
+"$sim" compare out/nominal-slew out/fractured-strut-1-slew out/stuck-strut-1-slew --out docs/figures/slew
