@@ -717,7 +717,16 @@ mod tests {
             let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
             let mut force_b = Vector3::zeros();
             match status[i] {
-                StrutStatus::Fractured => continue,
+                StrutStatus::Fractured => {
+                    // Only the travel stops act.
+                    let stop = strut::end_stop_force(&s.params, k.length_m - s.natural_length_m, k.length_rate_m_s);
+                    let force_b = -k.dir * stop;
+                    f_up += force_b;
+                    m_up += k.arm_p.cross(&force_b);
+                    f_bus -= force_b;
+                    m_bus -= k.arm_q.cross(&force_b);
+                    continue;
+                }
                 StrutStatus::Healthy => force_b -= k.dir * strut::axial_force(s, &k, inputs.strut_actuator_n[i]).0,
                 StrutStatus::Stuck { .. } => {}
             }
@@ -811,7 +820,10 @@ mod tests {
                 panic!("evaluation failed")
             };
             assert_eq!(r, e.rate);
-            assert!(e.struts[0].force_n != 0.0 && e.struts[3].force_n == 0.0);
+            // The stuck strut carries the constraint force; the fractured one (driven far
+            // by this state's bus rotation) only its end-stop force.
+            assert!(e.struts[0].force_n != 0.0, "{:?}", e.struts[0]);
+            assert_eq!(e.struts[3].force_n, e.struts[3].end_stop_force_n);
         }
     }
 }
