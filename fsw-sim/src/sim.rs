@@ -188,9 +188,13 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
     let mut band_n = 0u32;
     let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
     let mut error: Option<String> = None;
+    let mut t_reached = 0.0;
     let mut row = String::new();
     for i in 0..=n_steps {
-        let t = plant.time_s();
+        // The nominal instant of this step (the plant's own clock sums the steps and
+        // drifts from it by rounding, 4e-10 s over 120 s).
+        let t = i as f64 * h;
+        t_reached = t;
         if i.is_multiple_of(per_tick) {
             let tick = i / per_tick;
             if let (Some(s), Some(q)) = (scn.slew, slew_q)
@@ -262,7 +266,7 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
     }
     let figures = metrics.finish(reference_error);
     let wall = started.elapsed().as_secs_f64();
-    let sim_time = plant.time_s();
+    let sim_time = t_reached;
     let summary = Summary {
         scenario: scn.name.clone(),
         config: scn.config_path.display().to_string(),
@@ -311,8 +315,16 @@ fn format_row(
     row.clear();
     let rel_pos = s.up_position_in_bus_m() - plant.model().up_position_bus_m;
     let rel_rot = s.up_attitude_in_bus().scaled_axis();
+    // Shortest round-trip form, with an exponent where it is shorter ("1e-19", not
+    // nineteen zeros); NaN and infinities as Rust parses them back.
+    let mut buf = ryu::Buffer::new();
     let mut push = |x: f64| {
-        let _ = write!(row, "{x},");
+        if x.is_finite() {
+            row.push_str(buf.format_finite(x));
+        } else {
+            let _ = write!(row, "{x}");
+        }
+        row.push(',');
     };
     push(t);
     err_deg.iter().for_each(|x| push(*x));
