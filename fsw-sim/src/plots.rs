@@ -3,7 +3,7 @@
 //! ```text
 //!   Timeseries   timeseries.csv read into named f64 columns (errors name file, line, column)
 //!   Series       one labelled line; non-finite points become gaps
-//!   LinePlot     title, axis labels with units, legend, optional log-y; written as .png + .svg
+//!   LinePlot     title, axis labels with units, legend, optional log x and y; .png + .svg
 //!   *_plot       the per-run figures (attitude, rate, disturbance, struts)
 //!   Overlay      the comparison figures (one series per run)
 //! ```
@@ -190,11 +190,11 @@ impl Series {
     }
 
     /// The runs of drawable points, split wherever a point is not drawable.
-    fn segments(&self, log_y: bool) -> Vec<Vec<(f64, f64)>> {
+    fn segments(&self, log_x: bool, log_y: bool) -> Vec<Vec<(f64, f64)>> {
         let mut segments = Vec::new();
         let mut current = Vec::new();
         for &(x, y) in &self.points {
-            if x.is_finite() && y.is_finite() && (!log_y || y > 0.0) {
+            if x.is_finite() && y.is_finite() && (!log_x || x > 0.0) && (!log_y || y > 0.0) {
                 current.push((x, y));
             } else if !current.is_empty() {
                 segments.push(std::mem::take(&mut current));
@@ -249,6 +249,8 @@ pub struct LinePlot {
     pub x_label: String,
     /// Y-axis label, with its unit.
     pub y_label: String,
+    /// Logarithmic x axis (points with x <= 0 are skipped).
+    pub log_x: bool,
     /// Logarithmic y axis (points with y <= 0 are skipped).
     pub log_y: bool,
     /// The lines, drawn in order, coloured from a fixed palette.
@@ -260,7 +262,22 @@ pub struct LinePlot {
 impl LinePlot {
     /// An empty linear plot of [`PLOT_SIZE`].
     pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
-        Self { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), log_y: false, series: Vec::new(), size: PLOT_SIZE }
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            log_x: false,
+            log_y: false,
+            series: Vec::new(),
+            size: PLOT_SIZE,
+        }
+    }
+
+    /// Sets the logarithmic x axis on or off (frequency axes).
+    #[must_use]
+    pub fn with_log_x(mut self, log_x: bool) -> Self {
+        self.log_x = log_x;
+        self
     }
 
     /// Sets the logarithmic y axis on or off.
@@ -314,9 +331,9 @@ impl LinePlot {
         if self.series.is_empty() {
             bail!("the plot {:?} has no series", self.title);
         }
-        let drawable = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0);
+        let drawable = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0);
         if !self.series.iter().any(|s| s.points.iter().any(drawable)) {
-            let why = if self.log_y { "finite, positive" } else { "finite" };
+            let why = if self.log_x || self.log_y { "finite (positive on a log axis)" } else { "finite" };
             bail!("the plot {:?} has no {why} data points to draw", self.title);
         }
         Ok(())
@@ -328,9 +345,8 @@ impl LinePlot {
     {
         ensure_font()?;
         self.check_drawable()?;
-        let segments: Vec<Vec<Vec<(f64, f64)>>> = self.series.iter().map(|s| s.segments(self.log_y)).collect();
+        let segments: Vec<Vec<Vec<(f64, f64)>>> = self.series.iter().map(|s| s.segments(self.log_x, self.log_y)).collect();
         let all = || segments.iter().flatten().flatten();
-        let x_range = padded_linear_range(all().map(|p| p.0));
         root.fill(&WHITE).map_err(draw_error)?;
         if self.log_y {
             let y_range = decade_range(all().map(|p| p.1));
@@ -344,22 +360,22 @@ impl LinePlot {
                 let mantissa = (*v / 10f64.powf((v.log10() + 1e-9).floor())).round();
                 if single_decade && (mantissa == 7.0 || mantissa == 9.0) { String::new() } else { format_log_tick(*v, scientific) }
             };
-            self.draw_chart(root, &segments, x_range, y_range.clone().log_scale(), labels, &fmt)?;
+            self.draw_with_x(root, &segments, y_range.clone().log_scale(), labels, &fmt)?;
         } else {
             let y_range = padded_linear_range(all().map(|p| p.1));
             let span = y_range.end - y_range.start;
             let fmt = move |v: &f64| format_linear_tick(*v, span);
-            self.draw_chart(root, &segments, x_range, y_range, 9, &fmt)?;
+            self.draw_with_x(root, &segments, y_range, 9, &fmt)?;
         }
         root.present().map_err(draw_error)?;
         Ok(())
     }
 
-    fn draw_chart<DB, Y>(
+    /// Picks the x axis (linear or decades) and draws.
+    fn draw_with_x<DB, Y>(
         &self,
         root: &DrawingArea<DB, Shift>,
         segments: &[Vec<Vec<(f64, f64)>>],
-        x_range: Range<f64>,
         y_range: Y,
         y_labels: usize,
         y_fmt: &dyn Fn(&f64) -> String,
@@ -370,8 +386,42 @@ impl LinePlot {
         Y: AsRangedCoord<Value = f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
-        let x_span = x_range.end - x_range.start;
-        let x_fmt = move |v: &f64| format_linear_tick(*v, x_span);
+        let xs = || segments.iter().flatten().flatten().map(|p| p.0);
+        if self.log_x {
+            // The whole decades the data spans, without the padding a y axis gets.
+            let (lo, hi) = xs().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let (lo_exp, hi_exp) = ((lo.log10() + 1e-9).floor(), (hi.log10() - 1e-9).ceil().max((lo.log10() + 1e-9).floor() + 1.0));
+            let x_range = 10f64.powf(lo_exp) * (1.0 - 1e-9)..10f64.powf(hi_exp) * (1.0 + 1e-9);
+            let scientific = x_range.start < 0.9e-2 || x_range.end > 1.1e4;
+            let x_fmt = move |v: &f64| format_log_tick(*v, scientific);
+            self.draw_chart(root, segments, x_range.log_scale(), &x_fmt, y_range, y_labels, y_fmt)
+        } else {
+            let x_range = padded_linear_range(xs());
+            let x_span = x_range.end - x_range.start;
+            let x_fmt = move |v: &f64| format_linear_tick(*v, x_span);
+            self.draw_chart(root, segments, x_range, &x_fmt, y_range, y_labels, y_fmt)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn draw_chart<DB, X, Y>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        segments: &[Vec<Vec<(f64, f64)>>],
+        x_range: X,
+        x_fmt: &dyn Fn(&f64) -> String,
+        y_range: Y,
+        y_labels: usize,
+        y_fmt: &dyn Fn(&f64) -> String,
+    ) -> Result<()>
+    where
+        DB: DrawingBackend,
+        DB::ErrorType: 'static,
+        X: AsRangedCoord<Value = f64>,
+        X::CoordDescType: ValueFormatter<f64>,
+        Y: AsRangedCoord<Value = f64>,
+        Y::CoordDescType: ValueFormatter<f64>,
+    {
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 26))
             .margin(16)
@@ -387,7 +437,7 @@ impl LinePlot {
             .label_style(("sans-serif", 15))
             .x_labels(10)
             .y_labels(y_labels)
-            .x_label_formatter(&x_fmt)
+            .x_label_formatter(x_fmt)
             .y_label_formatter(y_fmt)
             .light_line_style(RGBColor(0, 0, 0).mix(0.05))
             .bold_line_style(RGBColor(0, 0, 0).mix(0.15))
@@ -662,10 +712,10 @@ mod tests {
     #[test]
     fn nan_splits_and_long_series_decimate() {
         let s = Series::new("s", &[0.0, 1.0, 2.0, 3.0], &[1.0, f64::NAN, 2.0, 3.0]);
-        assert_eq!(s.segments(false).len(), 2);
+        assert_eq!(s.segments(false, false).len(), 2);
         let x: Vec<f64> = (0..100_000).map(f64::from).collect();
         let y: Vec<f64> = x.iter().map(|v| v.sin()).collect();
-        let segs = Series::new("s", &x, &y).segments(false);
+        let segs = Series::new("s", &x, &y).segments(false, false);
         assert!(segs[0].len() <= 2 * DECIMATION_BUCKETS + 2);
     }
 }

@@ -14,12 +14,10 @@
 //! - damped, the eigenvalues `s` of `[0 I; -M^-1 K  -M^-1 C]`: each flexible mode's
 //!   frequency `|s| / 2 pi` and damping ratio `-Re(s) / |s|`.
 
-use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
+use nalgebra::{Complex, DMatrix, SymmetricEigen};
 use serde::Serialize;
 use vip_model::consts::NV;
-use vip_model::dynamics::PlantModel;
 use vip_model::failure::{FailureKind, StrutStatus};
-use vip_model::linearise::linearise;
 use vip_model::{StrutModel, VipConfig};
 
 use crate::failures::FailureSpec;
@@ -59,17 +57,7 @@ pub struct Mode {
 }
 
 /// The reduced linear model and how it maps back to the 12 coordinates.
-#[derive(Debug, Clone)]
-pub struct ReducedModel {
-    /// `T^T M T`.
-    pub mass: DMatrix<f64>,
-    /// `T^T C T`.
-    pub damping: DMatrix<f64>,
-    /// `T^T K T`.
-    pub stiffness: DMatrix<f64>,
-    /// `T` (12 x n): reduced to full coordinates, `x = T y`.
-    pub basis: DMatrix<f64>,
-}
+pub type ReducedModel = crate::analysis::linear::Reduced;
 
 /// Undamped modes: natural frequencies and mass-normalised shapes in full coordinates.
 #[derive(Debug, Clone)]
@@ -107,51 +95,9 @@ pub fn reference_status(cfg: &VipConfig, failures: &[FailureSpec]) -> Vec<StrutS
         .collect()
 }
 
-/// Orthonormal basis of the null space of the rows `j` (each of length n).
-fn null_space(rows: &[DVector<f64>], n: usize) -> DMatrix<f64> {
-    if rows.is_empty() {
-        return DMatrix::identity(n, n);
-    }
-    let mut jtj = DMatrix::<f64>::zeros(n, n);
-    for r in rows {
-        jtj += r * r.transpose();
-    }
-    let eig = SymmetricEigen::new(jtj);
-    let max = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
-    let cols: Vec<DVector<f64>> = eig
-        .eigenvalues
-        .iter()
-        .zip(eig.eigenvectors.column_iter())
-        .filter(|(e, _)| **e < 1e-10 * max)
-        .map(|(_, v)| v.into_owned())
-        .collect();
-    DMatrix::from_columns(&cols)
-}
-
 /// Builds the reduced linear model of `cfg` for a failure set.
 pub fn reduced_model(cfg: &VipConfig, strut_model: StrutModel, failures: &[FailureSpec], bus: BusMode) -> anyhow::Result<ReducedModel> {
-    let model = PlantModel::new(cfg, strut_model, vip_model::constraint::Baumgarte::for_step(5e-4));
-    let status = reference_status(cfg, failures);
-    let lin = linearise(&model, &status, &model.reference_state()).map_err(|e| anyhow::anyhow!("linearisation failed: {e}"))?;
-    let n_keep = match bus {
-        BusMode::Free => NV,
-        BusMode::Fixed => 6,
-    };
-    let select = DMatrix::<f64>::identity(NV, n_keep);
-    let rows: Vec<DVector<f64>> = lin.constraints.iter().map(|r| DVector::from_iterator(n_keep, r.iter().take(n_keep).cloned())).collect();
-    let z = null_space(&rows, n_keep);
-    if z.ncols() + rows.len() != n_keep {
-        anyhow::bail!("the {} stuck struts over-constrain the up platform: their constraints are dependent", rows.len());
-    }
-    let t = &select * &z;
-    let to_d = |m: &vip_model::mass::MassMat| DMatrix::from_iterator(NV, NV, m.iter().cloned());
-    let reduce = |m: DMatrix<f64>| t.transpose() * m * &t;
-    Ok(ReducedModel {
-        mass: reduce(to_d(&lin.mass)),
-        damping: reduce(to_d(&lin.damping)),
-        stiffness: reduce(to_d(&lin.stiffness)),
-        basis: t,
-    })
+    crate::analysis::linear::reduced(cfg, failures, &crate::analysis::linear::LinearOptions::new(strut_model, bus))
 }
 
 /// Undamped modes of a reduced model.

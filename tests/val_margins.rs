@@ -1,0 +1,113 @@
+//! The margins verdicts against closed-loop nonlinear runs of the same cases.
+
+use fsw_sim::analysis::margins::{self, MarginOptions};
+use fsw_sim::failures::FailureSpec;
+use fsw_sim::plots::Timeseries;
+use fsw_sim::scenario::load_scenario;
+use fsw_sim::sim;
+use vip_model::{Failure, FailureKind};
+use vip_tests::{reference, workspace_root};
+
+/// For nominal and each of the 12 single-strut failures (present from t = 0), the
+/// verdict of `margins` agrees with a 60 s nonlinear closed-loop run from the shipped
+/// scenario's 0.5 deg error (noise and imbalance on): the same `stable`, and the regime
+/// says what the run does with the end stops (`end-stop`: a fractured strut reaches its
+/// stroke limit; `linear`: no strut comes within 10 % of it).
+#[test]
+fn val_margins_verdicts_match_nonlinear_runs() {
+    let cfg = reference();
+    let base = load_scenario(&workspace_root().join("scenarios").join("nominal.toml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("vip-margins-{}", std::process::id()));
+    let mut disagreements = Vec::new();
+    for set in margins::single_failure_sets(&cfg) {
+        let verdict = margins::margins(&cfg, &set, &MarginOptions::default()).unwrap();
+        let mut scn = base.clone();
+        scn.duration_s = 60.0;
+        scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
+        let out = dir.join(format!("run-{}", set.iter().map(|f| f.to_string().replace(':', "-")).collect::<String>()));
+        let summary = sim::run(&scn, Some(&out), |_| {}).unwrap().summary;
+        let ts = Timeseries::read_csv(&out.join("timeseries.csv")).unwrap();
+        let mut reached = false;
+        let mut near = false;
+        for (i, s) in cfg.struts.iter().enumerate() {
+            let l = ts.require(&format!("strut{}_length_m", s.id)).unwrap();
+            let l0 = cfg.natural_length_m(s);
+            let peak = l.iter().map(|x| (x - l0).abs()).fold(0.0, f64::max);
+            let stroke = cfg.struts[i].params.stroke_limit_m;
+            reached |= peak >= 0.99 * stroke && set.iter().any(|f| f.strut == s.id && f.kind == FailureKind::Fractured);
+            near |= peak >= 0.9 * stroke;
+        }
+        let label = if set.is_empty() { "nominal".to_string() } else { set[0].to_string() };
+        println!(
+            "{label:>12}: margins {} ({}), nonlinear {} (settling {:?} s), stroke reached {reached}",
+            verdict.stable, verdict.regime, summary.figures.stable, summary.figures.settling_time_s
+        );
+        let regime_ok = match verdict.regime {
+            "end-stop" => reached,
+            _ => !near,
+        };
+        if verdict.stable != summary.figures.stable || !regime_ok {
+            disagreements.push(label);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(disagreements.is_empty(), "verdicts disagree with the nonlinear runs for {disagreements:?}");
+}
+
+/// The JSON object of `margins` carries the documented keys.
+#[test]
+fn margins_json_shape() {
+    let cfg = reference();
+    let r = margins::margins(&cfg, &[FailureSpec { strut: 2, kind: FailureKind::Stuck }], &MarginOptions::default()).unwrap();
+    let v = serde_json::to_value(&r).unwrap();
+    assert_eq!(v["failures"][0]["strut"], 2);
+    assert_eq!(v["failures"][0]["kind"], "stuck");
+    assert!(v["stable"].is_boolean());
+    let axes = v["axes"].as_array().unwrap();
+    assert_eq!(axes.len(), 3);
+    for (a, name) in axes.iter().zip(["x", "y", "z"]) {
+        assert_eq!(a["axis"], name);
+        assert!(a["gain_margin_db"].is_number() && a["phase_margin_deg"].is_number() && a["crossover_hz"].is_number());
+    }
+    let poles = v["closed_loop_poles"].as_array().unwrap();
+    assert!(poles.iter().all(|p| p.as_array().is_some_and(|p| p.len() == 2)));
+    assert!(v["notes"].is_array());
+}
+
+/// The nominal loop keeps the rigid design: crossover near the 0.08 Hz bandwidth's
+/// (a PD loop on `1/(J s^2)` with `zeta = 0.7` crosses at about 1.55 w_n: 0.124 Hz) and
+/// its slowest poles at `-zeta w_n` (-0.352 rad/s).
+#[test]
+fn nominal_loop_is_the_rigid_design() {
+    let cfg = reference();
+    let r = margins::margins(&cfg, &[], &MarginOptions::default()).unwrap();
+    let wn = 2.0 * std::f64::consts::PI * cfg.controller.bandwidth_hz;
+    let z = cfg.controller.damping_ratio;
+    // |L| = 1 for L = (w_n^2 + 2 zeta w_n s)/s^2: w^4 = w_n^4 + 4 zeta^2 w_n^2 w^2.
+    let w2 = wn * wn * (2.0 * z * z + (4.0 * z.powi(4) + 1.0).sqrt());
+    let fc = w2.sqrt() / (2.0 * std::f64::consts::PI);
+    for a in &r.axes {
+        let c = a.crossover_hz.unwrap();
+        assert!((c / fc - 1.0).abs() < 0.02, "axis {}: crossover {c} Hz vs {fc} Hz", a.axis);
+        assert!(a.phase_margin_deg.unwrap() > 45.0);
+        assert!(a.gain_margin_db.unwrap() > 6.0);
+    }
+    let slowest = r.closed_loop_poles.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+    assert!((slowest / (-z * wn) - 1.0).abs() < 0.02, "slowest pole {slowest} vs {}", -z * wn);
+    assert!(r.stable && r.regime == "linear");
+}
+
+/// With strut 1's end stops 25 cm out (88 % of its length) a fracture's mechanism runs far
+/// beyond the linear range before the stops engage: the verdict is "not stable", as the
+/// nonlinear run of `val_fractured_mechanism` finds (attitude lost). With the reference
+/// 1 cm stops it is stable on the stops.
+#[test]
+fn far_end_stops_are_not_a_stable_case() {
+    let mut cfg = reference();
+    cfg.struts[0].params.stroke_limit_m = 0.25;
+    let fractured = [FailureSpec { strut: 1, kind: FailureKind::Fractured }];
+    let r = margins::margins(&cfg, &fractured, &MarginOptions::default()).unwrap();
+    assert!(!r.stable && r.regime == "beyond-linear", "{} {}", r.stable, r.regime);
+    let r = margins::margins(&reference(), &fractured, &MarginOptions::default()).unwrap();
+    assert!(r.stable && r.regime == "end-stop");
+}
