@@ -1,6 +1,8 @@
-//! The flight software's step allocates nothing: `BaselineController::step` over 10 000
-//! base ticks (1 000 attitude-loop ticks, 100 star-tracker samples, with invalid inputs
-//! mixed in), in f64 and f32, counted by a global allocator.
+//! The flight software's step allocates nothing: `BaselineController::step` and
+//! `FaultAwareController::step` (strut monitor, reconfiguration, event log; a fracture
+//! confirmed on the way so the degraded law runs too) over 10 000 base ticks (1 000
+//! attitude-loop ticks, 100 star-tracker samples, with invalid inputs mixed in), in f64
+//! and f32, counted by a global allocator.
 //!
 //! The counter is thread-local (other test threads allocating do not count) and read
 //! with `try_with` (no panic during thread teardown). This file is its own test binary,
@@ -15,7 +17,7 @@ use std::hint::black_box;
 
 use fsw_sim::fsw_params::fsw_params;
 use nalgebra::{RealField, UnitQuaternion};
-use vip_fsw::{BaselineController, Mode, SensorFrame};
+use vip_fsw::{BaselineController, FaultAwareController, Mode, SensorFrame};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -88,6 +90,59 @@ fn step_allocates_nothing_f64() {
 #[test]
 fn step_allocates_nothing_f32() {
     step_allocates_nothing::<f32>();
+}
+
+/// The fault-aware controller over the same frames, with the strut load cell of strut 1
+/// reading zero from tick 3000 while its length moves (a fracture): it must be confirmed
+/// and the degraded law run, all without allocating.
+fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
+    const STEPS: u64 = 10_000;
+    let cfg = vip_tests::reference();
+    let p = fsw_sim::fault_params::fault_aware_params::<T>(&cfg, 0.5).expect("parameters");
+    let l0: Vec<f64> = cfg.struts.iter().map(|s| cfg.natural_length_m(s)).collect();
+    let k = cfg.struts[0].params.stiffness_n_m;
+    let frames: Vec<SensorFrame<T>> = (0..STEPS)
+        .map(|i| {
+            let mut f = frame::<T>(i);
+            // Struts at rest at their natural length carrying the dither's reaction
+            // (healthy: f = k x - u with x = 0, so f = -u), strut 1 fractured from 3000.
+            let u = p.fdi.dither_command(i.saturating_sub(1));
+            for j in 0..6 {
+                let stretch = if j == 0 && i >= 3000 { 1e-4 * ((i as f64) * 1e-2).sin() } else { 0.0 };
+                f.strut_length_m[j] = c(l0[j] + stretch);
+                f.strut_force_n[j] = if j == 0 && i >= 3000 { T::zero() } else { c::<T>(k * stretch) - u[j] };
+            }
+            f
+        })
+        .collect();
+    let mut ctl = FaultAwareController::<T, 64>::new(&p).expect("valid parameters");
+    let mut events = [vip_fsw::Event::<T>::blank(); 8];
+    let (degraded, n) = allocs_during(|| {
+        let mut degraded = 0u64;
+        for fr in &frames {
+            let cmd = ctl.step(black_box(fr));
+            assert!(cmd.is_finite());
+            if black_box(cmd).mode == Mode::Degraded {
+                degraded += 1;
+            }
+            black_box(ctl.drain_events(&mut events));
+        }
+        degraded
+    });
+    println!("{}: {STEPS} fault-aware steps, {degraded} in degraded mode, {n} allocations", std::any::type_name::<T>());
+    assert_eq!(n, 0, "FaultAwareController::step allocated {n} times in {STEPS} calls");
+    assert_eq!(ctl.telemetry().confirmed[0], Some(vip_fsw::FaultKind::Fractured), "the fracture was confirmed");
+    assert!(degraded > STEPS / 2, "the degraded law ran: {degraded}");
+}
+
+#[test]
+fn fault_aware_step_allocates_nothing_f64() {
+    fault_aware_step_allocates_nothing::<f64>();
+}
+
+#[test]
+fn fault_aware_step_allocates_nothing_f32() {
+    fault_aware_step_allocates_nothing::<f32>();
 }
 
 /// The detector works: a `vec!` is counted.

@@ -348,13 +348,27 @@ fn unknown_strut_model() {
 #[test]
 fn unknown_controller() {
     let text = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"pid\"");
-    message("unknown_controller", &text, &["controller = \"pid\"", "unknown controller", "\"baseline\""]);
+    message("unknown_controller", &text, &["controller = \"pid\"", "unknown controller", "\"baseline\" or \"fault-aware\""]);
 }
 
 #[test]
-fn fault_aware_controller_not_available_yet() {
-    let text = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"fault-aware\"");
-    message("fault_aware", &text, &["controller = \"fault-aware\"", "comes with the fault-aware flight software; not available yet"]);
+fn fault_aware_controller_and_its_settings() {
+    let fa = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"fault-aware\"");
+    let path = write_scenario("fault_aware_ok", &format!("{fa}\n[fault_aware]\ndither = 0.1\n"));
+    let scn = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scn.controller.name(), "fault-aware");
+    assert_eq!(scn.fault_aware.dither_n, 0.1);
+    let default = load_scenario(&write_scenario("fault_aware_default", &fa)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(default.fault_aware.dither_n, fsw_sim::scenario::DEFAULT_DITHER_N);
+
+    let text = format!("{}\n[fault_aware]\ndither = 0.1\n", nominal());
+    message("fault_aware_on_baseline", &text, &["fault_aware.dither = 0.1", "applies to controller = \"fault-aware\" only"]);
+    let text = format!("{fa}\n[fault_aware]\ndither = -0.5\n");
+    message("negative_dither", &text, &["fault_aware.dither = -0.5", "must not be negative"]);
+    let text = format!("{fa}\n[fault_aware]\ndither = 5000.0\n");
+    message("dither_above_limit", &text, &["fault_aware.dither = 5000.0", "exceeds strut 1's actuator force limit"]);
+    let text = format!("{fa}\n[fault_aware]\ndither = 0.1\nrate = 3\n");
+    message("unknown_fault_aware_key", &text, &["rate"]);
 }
 
 #[test]

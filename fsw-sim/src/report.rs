@@ -301,6 +301,7 @@ pub fn write_report(dir: &Path) -> Result<()> {
             let _ = writeln!(md, "- {f}");
         }
     }
+    fault_section(&mut md, &summary.fields);
     let _ = writeln!(md, "\n## Summary\n\n| quantity | value | unit |\n|---|---:|---|");
     for (key, name, unit) in NUMBER_ROWS {
         let _ = writeln!(md, "| {name} | {} | {unit} |", cell(&summary.display(key)));
@@ -322,6 +323,50 @@ pub fn write_report(dir: &Path) -> Result<()> {
     let _ = writeln!(md, "Source: `{TIMESERIES_FILE}`, `{SUMMARY_FILE}` in this directory.");
     let path = dir.join(REPORT_FILE);
     fs::write(&path, md).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// What the flight software saw of the failures (`detections`, `false_alarms`,
+/// `end_stop_contacts`, `lost_axes` of `summary.json`), if the summary has them.
+fn fault_section(md: &mut String, fields: &Map<String, Value>) {
+    let (Some(Value::Array(det)), Some(Value::Array(fa))) = (fields.get("detections"), fields.get("false_alarms")) else {
+        return;
+    };
+    let num = |v: &Value, k: &str| v.get(k).and_then(Value::as_f64).map_or("n/a".to_string(), |x| format!("{x}"));
+    let _ = writeln!(md, "\n## What the flight software saw\n");
+    if det.is_empty() {
+        let _ = writeln!(md, "Detections: none.");
+    }
+    for d in det {
+        let _ = writeln!(
+            md,
+            "- strut {} {}: onset {} s, isolated at {} s ({:.1} ms)",
+            num(d, "strut"),
+            d.get("kind").and_then(Value::as_str).unwrap_or("?"),
+            num(d, "onset_s"),
+            num(d, "detected_s"),
+            d.get("latency_ms").and_then(Value::as_f64).unwrap_or(f64::NAN)
+        );
+    }
+    let _ = writeln!(md, "\nFalse alarms: {}.", if fa.is_empty() { "none".to_string() } else { fa.len().to_string() });
+    if let Some(c) = fields.get("end_stop_contacts") {
+        let _ = writeln!(
+            md,
+            "\nEnd-stop contacts: {} ({} s in contact; {} after the last detection).",
+            num(c, "count"),
+            num(c, "total_time_s"),
+            num(c, "after_detection")
+        );
+    }
+    if let Some(Value::Array(lost)) = fields.get("lost_axes") {
+        for l in lost {
+            let _ = writeln!(
+                md,
+                "\nLost axis (strut {}): {} (bus frame).",
+                num(l, "strut"),
+                l.get("axis").map_or(String::new(), Value::to_string)
+            );
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@
 //! duration = 120.0            # s, > 0
 //! step = 0.0005               # s, plant integration step
 //! strut_model = "massless"    # or "two-piece"
-//! controller = "baseline"     # "fault-aware": not available yet
+//! controller = "baseline"     # or "fault-aware"
 //! seed = 1                    # u64
 //! output_rate = 100.0         # optional, Hz, default 100
 //! [initial]
@@ -18,6 +18,8 @@
 //! [slew]                      # optional
 //! target_deg = [0.0, 0.0, 5.0]
 //! at = 10.0
+//! [fault_aware]               # optional, fault-aware controller only
+//! dither = 0.25               # N, strut monitor's actuator dither (default 0.25; 0: off)
 //! [[failures]]                # zero or more
 //! strut = 1
 //! kind = "fractured"          # or "stuck"
@@ -31,13 +33,14 @@
 //! - `slew.target_deg` is a rotation vector about the bus axes (deg) from the initial
 //!   target: at `slew.at` the target attitude becomes that rotation.
 //!
-//! Every key is required except `output_rate`, `[slew]` and `[[failures]]`; unknown
+//! Every key is required except `output_rate`, `[slew]`, `[fault_aware]` and `[[failures]]`; unknown
 //! keys are refused. Checks, each refused with a message naming the file, the key,
 //! the value (as written) and the reason, with the line and column when the key is in
 //! the file:
 //! - every number finite; `duration > 0`, `step > 0`, `output_rate > 0`;
-//! - `strut_model` one of `massless`, `two-piece`; `controller` `baseline` (the name
-//!   `fault-aware` is known but refused until its flight software exists);
+//! - `strut_model` one of `massless`, `two-piece`; `controller` `baseline` or
+//!   `fault-aware`; `[fault_aware]` only with the fault-aware controller, its `dither`
+//!   finite, `>= 0` and within every strut's actuator force limit;
 //! - `slew.at` in `[0, duration)`;
 //! - each failure: a strut of the configuration (1 to n), kind `fractured` or
 //!   `stuck`, time in `[0, duration]`, at most one failure per strut (the checks of
@@ -80,6 +83,8 @@ pub enum ControllerKind {
     /// The baseline attitude controller of `vip-fsw` (no fault handling).
     #[default]
     Baseline,
+    /// The fault-aware controller of `vip-fsw`: strut monitor, reconfiguration.
+    FaultAware,
 }
 
 impl ControllerKind {
@@ -87,6 +92,7 @@ impl ControllerKind {
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Baseline => "baseline",
+            ControllerKind::FaultAware => "fault-aware",
         }
     }
 
@@ -95,11 +101,8 @@ impl ControllerKind {
     pub fn parse(s: &str) -> Result<Self, String> {
         match s {
             "baseline" => Ok(ControllerKind::Baseline),
-            "fault-aware" => Err("comes with the fault-aware flight software; not available yet".to_owned()),
-            _ => Err(
-                "unknown controller (expected \"baseline\"; \"fault-aware\" comes with the fault-aware flight software, not available yet)"
-                    .to_owned(),
-            ),
+            "fault-aware" => Ok(ControllerKind::FaultAware),
+            _ => Err("unknown controller (expected \"baseline\" or \"fault-aware\")".to_owned()),
         }
     }
 }
@@ -107,6 +110,23 @@ impl ControllerKind {
 impl fmt::Display for ControllerKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// Dither amplitude of the fault-aware controller when `[fault_aware]` is absent, N: the
+/// strut monitor needs it to see a failure on a quiet platform (`docs/fdi.md`).
+pub const DEFAULT_DITHER_N: f64 = 0.25;
+
+/// Settings of the fault-aware controller (`[fault_aware]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultAwareSettings {
+    /// Amplitude of the strut monitor's actuator dither, N (0: off).
+    pub dither_n: f64,
+}
+
+impl Default for FaultAwareSettings {
+    fn default() -> Self {
+        Self { dither_n: DEFAULT_DITHER_N }
     }
 }
 
@@ -169,6 +189,8 @@ pub struct Scenario {
     pub slew: Option<Slew>,
     /// Strut failures, in file order (at most one per strut).
     pub failures: Vec<Failure>,
+    /// Settings of the fault-aware controller.
+    pub fault_aware: FaultAwareSettings,
 }
 
 impl Scenario {
@@ -439,8 +461,15 @@ struct FileScenario {
     initial: FileInitial,
     disturbances: FileDisturbances,
     slew: Option<FileSlew>,
+    fault_aware: Option<FileFaultAware>,
     #[serde(default)]
     failures: Vec<FileFailure>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileFaultAware {
+    dither: f64,
 }
 
 #[derive(Deserialize)]
@@ -744,6 +773,18 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
     let strut_model = StrutModel::parse(&file.strut_model)
         .ok_or_else(|| doc.invalid(&[key("strut_model")], "", "unknown strut model (expected \"massless\" or \"two-piece\")"))?;
     let controller = ControllerKind::parse(&file.controller).map_err(|reason| doc.invalid(&[key("controller")], "", reason))?;
+    let mut fault_aware = FaultAwareSettings::default();
+    if let Some(fa) = &file.fault_aware {
+        let k = [key("fault_aware"), key("dither")];
+        doc.finite(&k, fa.dither)?;
+        if controller != ControllerKind::FaultAware {
+            return Err(doc.invalid(&k, "", "[fault_aware] applies to controller = \"fault-aware\" only"));
+        }
+        if fa.dither < 0.0 {
+            return Err(doc.invalid(&k, "", "the dither amplitude must not be negative (N)"));
+        }
+        fault_aware.dither_n = fa.dither;
+    }
 
     // The slew.
     let slew = match &file.slew {
@@ -873,6 +914,15 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
     }
 
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    if let Some(fa) = &file.fault_aware
+        && let Some(s) = config.struts.iter().find(|s| fa.dither > s.params.actuator_force_limit_n)
+    {
+        return Err(doc.invalid(
+            &[key("fault_aware"), key("dither")],
+            "",
+            format!("the dither exceeds strut {}'s actuator force limit of {} N", s.id, s.params.actuator_force_limit_n),
+        ));
+    }
     Ok(Scenario {
         name,
         path: path.to_path_buf(),
@@ -888,6 +938,7 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
         disturbances: Disturbances { imbalance: file.disturbances.imbalance, sensor_noise: file.disturbances.sensor_noise },
         slew,
         failures,
+        fault_aware,
     })
 }
 

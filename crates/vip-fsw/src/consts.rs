@@ -52,3 +52,20 @@ pub const SUGGESTED_ESTIMATOR_TIME_CONSTANT_S: f64 = 5.0;
 pub const SUGGESTED_SR_LAMBDA0: f64 = 0.01;
 /// Suggested decay of the singularity-robust weight with `det(A A^T)`, `mu`.
 pub const SUGGESTED_SR_MU: f64 = 10.0;
+
+/// Longest window of the strut FDI's tests, base ticks (the residual window, the
+/// isolation window and the debounce count must fit it). Sizes the per-strut history.
+pub const FDI_MAX_WINDOW: usize = 32;
+/// Samples of the strut FDI's local line fit to the length encoder (the smoothed
+/// length and its rate at the centre sample; odd, so there is a centre sample). Five
+/// cut the rate noise of a plain difference by `sqrt(2) / sqrt(1 / 10) = 4.5` at a
+/// delay of two ticks (see [`fdi`](crate::fdi)).
+pub const FDI_RATE_FIT_LEN: usize = 5;
+/// Suggested tail exponent `x` of the FDI thresholds: each test's false-alarm
+/// probability under Gaussian noise is bounded by `exp(-x)` (`exp(-30) = 9.4e-14`, so
+/// 8 struts tested at 1 kHz for an hour expect 3e-6 false alarms).
+pub const FDI_SUGGESTED_TAIL_EXPONENT: f64 = 30.0;
+/// Suggested inflation of the residual thresholds' deviation terms for the correlation
+/// the overlapping line fits put between successive residuals (computed 1.6, see
+/// [`fdi`](crate::fdi)).
+pub const FDI_SUGGESTED_CORRELATION_INFLATION: f64 = 2.0;

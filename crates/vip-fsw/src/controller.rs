@@ -114,6 +114,19 @@ fn inc(c: &mut u64) {
     *c = c.saturating_add(1);
 }
 
+/// What the attitude law has at an attitude tick (all bus frame unless named).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeContext<T> {
+    /// Attitude error `vec(q_t^-1 (x) q)`, shortest rotation.
+    pub error: Vector3<T>,
+    /// Bus rate estimate, rad/s.
+    pub omega_bus_rad_s: Vector3<T>,
+    /// Last valid up-platform rate (up frame; the bus rate until a first sample), rad/s.
+    pub omega_up_rad_s: Vector3<T>,
+    /// The PD torque `-K_p e - K_d w`, N m.
+    pub torque_pd: Vector3<T>,
+}
+
 /// The baseline attitude controller. See the [module docs](self).
 #[derive(Debug, Clone, Copy)]
 pub struct BaselineController<T> {
@@ -205,6 +218,18 @@ impl<T: RealField + Copy> BaselineController<T> {
     /// One base tick: estimator, and the attitude law if a new attitude period began.
     /// Returns the command for this tick (finite for any frame).
     pub fn step(&mut self, frame: &SensorFrame<T>) -> ActuatorCommand<T> {
+        self.step_shaped(frame, Mode::Baseline, |c| c.torque_pd)
+    }
+
+    /// [`step`](Self::step) with the attitude law's torque passed through `shape` at an
+    /// attitude tick (the fault-aware controller's reconfiguration), reported as `mode`.
+    /// A non-finite shaped torque is refused like a non-finite law.
+    pub fn step_shaped(
+        &mut self,
+        frame: &SensorFrame<T>,
+        mode: Mode,
+        shape: impl FnOnce(&AttitudeContext<T>) -> Vector3<T>,
+    ) -> ActuatorCommand<T> {
         inc(&mut self.telemetry.steps);
         let elapsed = match self.last_tick {
             None => 0,
@@ -239,21 +264,28 @@ impl<T: RealField + Copy> BaselineController<T> {
                 self.telemetry.attitude_cycles_missed = self.telemetry.attitude_cycles_missed.saturating_add(skipped);
             }
             self.last_period = Some(period);
-            self.command = self.attitude_update(frame);
+            self.command = self.attitude_update(frame, mode, shape);
         }
         self.command.tick = frame.tick;
         self.command
     }
 
     /// The attitude law and the steering, for one attitude tick.
-    fn attitude_update(&mut self, frame: &SensorFrame<T>) -> ActuatorCommand<T> {
+    fn attitude_update(
+        &mut self,
+        frame: &SensorFrame<T>,
+        mode: Mode,
+        shape: impl FnOnce(&AttitudeContext<T>) -> Vector3<T>,
+    ) -> ActuatorCommand<T> {
         inc(&mut self.telemetry.attitude_updates);
         let Some(e) = self.attitude_error() else {
             return ActuatorCommand::at_rest(frame.tick, Mode::Standby);
         };
         let omega_bus = self.estimator.omega_bus_rad_s();
-        let torque: Vector3<T> = -self.gains.kp_nm.component_mul(&e) - self.gains.kd_nms.component_mul(&omega_bus);
-        let mut cmd = ActuatorCommand::at_rest(frame.tick, Mode::Baseline);
+        let omega_up = self.omega_up_rad_s.unwrap_or(omega_bus);
+        let torque_pd: Vector3<T> = -self.gains.kp_nm.component_mul(&e) - self.gains.kd_nms.component_mul(&omega_bus);
+        let torque = shape(&AttitudeContext { error: e, omega_bus_rad_s: omega_bus, omega_up_rad_s: omega_up, torque_pd });
+        let mut cmd = ActuatorCommand::at_rest(frame.tick, mode);
         if !torque.iter().all(|x| x.is_finite()) {
             // A finite but absurd rate overflowed the law.
             inc(&mut self.telemetry.non_finite_torque);
@@ -266,7 +298,6 @@ impl<T: RealField + Copy> BaselineController<T> {
             inc(&mut self.telemetry.invalid_gimbal_angles);
             return cmd;
         }
-        let omega_up = self.omega_up_rad_s.unwrap_or(omega_bus);
         let h = self.cluster.momentum_nms(&angles);
         let hdot_cmd = -torque - omega_up.cross(&h);
         match self.cluster.steer(&angles, &hdot_cmd) {

@@ -81,6 +81,25 @@ pub enum Mode {
     /// Baseline (fault-unaware) attitude hold: PD on the quaternion error, CMG
     /// steering by the singularity-robust inverse, strut forces zero.
     Baseline = 1,
+    /// Fault-aware controller, every strut healthy: the baseline law, the strut
+    /// monitor running (and its dither, if enabled).
+    Nominal = 2,
+    /// Fault-aware controller after a confirmed strut failure: the law reconfigured for
+    /// the failure set (see the telemetry for what is lost).
+    Degraded = 3,
+}
+
+impl Mode {
+    /// The mode of a wire code (`mode as u8`), if there is one.
+    pub fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(Mode::Standby),
+            1 => Some(Mode::Baseline),
+            2 => Some(Mode::Nominal),
+            3 => Some(Mode::Degraded),
+            _ => None,
+        }
+    }
 }
 
 /// The commands of one base tick.

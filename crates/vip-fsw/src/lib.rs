@@ -11,6 +11,8 @@
 //!   estimator  steering     gyro propagation + star-tracker complementary filter |
 //!     |          |          CMG geometry, singularity-robust inverse, rate limit
 //!   frame, params (validated), consts
+//!
+//!   fdi          strut FDI at the base rate: force-law residual, windowed tests, dither; events
 //! ```
 //!
 //! The fault-aware controller and the strut FDI build on these layers later; the
@@ -30,16 +32,24 @@
 pub mod consts;
 pub mod controller;
 pub mod estimator;
+pub mod events;
+pub mod fault_aware;
+pub mod fdi;
 pub mod frame;
 pub mod params;
+pub mod reconfig;
 pub mod steering;
 #[cfg(test)]
 mod test_support;
 
-pub use controller::{BaselineController, ControllerTelemetry, PdGains};
+pub use controller::{AttitudeContext, BaselineController, ControllerTelemetry, PdGains};
 pub use estimator::{AttitudeEstimator, EstimatorTelemetry};
+pub use events::{Event, EventCode, EventLog, Severity};
+pub use fault_aware::{FaultAwareController, FaultAwareError, FaultAwareParams, FaultAwareTelemetry};
+pub use fdi::{FaultKind, FdiParamError, FdiParams, SensorFaultKind, StrutDecision, StrutFdi, StrutFdiParams, StrutReport};
 pub use frame::{ActuatorCommand, Mode, SensorFrame};
 pub use params::{CmgParams, FswParams, ParamError};
+pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
 pub use steering::{CmgCluster, SteeringError, SteeringOutput};
 
 /// The baseline controller in single precision (the onboard build).

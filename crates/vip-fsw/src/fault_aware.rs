@@ -1,0 +1,278 @@
+//! The fault-aware attitude controller: the baseline law and steering, the strut monitor
+//! (FDI) every base tick, and the reconfiguration of the law when a failure is
+//! confirmed.
+//!
+//! ```text
+//!   step(frame):  FDI.step(frame, strut forces applied)  ->  confirmed decisions
+//!                 new confirmation: failure set += strut, events ModeChange / AxisLost
+//!                 baseline.step_shaped(frame, mode, degraded law of the failure set)
+//!                 strut commands: the FDI dither on the healthy struts (if enabled)
+//! ```
+//!
+//! The failure set only grows: an isolated failure is latched by the FDI, and the law a
+//! set selects is defined for any set ([`reconfig`](crate::reconfig)). The attitude law
+//! runs at the attitude rate; the monitor and the event log at the base rate. Everything
+//! is fixed-size: the event log holds `LOG` entries (the oldest is overwritten and
+//! counted when telemetry does not drain it in time).
+
+use nalgebra::{RealField, Vector3};
+
+use crate::consts::MAX_STRUTS;
+use crate::controller::BaselineController;
+use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
+use crate::fdi::{FaultKind, FdiParamError, FdiParams, StrutDecision, StrutFdi};
+use crate::frame::{ActuatorCommand, Mode, SensorFrame};
+use crate::params::{FswParams, ParamError};
+use crate::reconfig::{HoldInputs, ReconfigError, ReconfigTable, degraded_torque};
+
+/// Everything the fault-aware controller needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultAwareParams<T> {
+    /// The attitude law, estimator and steering.
+    pub base: FswParams<T>,
+    /// The strut monitor.
+    pub fdi: FdiParams<T>,
+    /// The reconfiguration table.
+    pub table: ReconfigTable<T>,
+    /// Add the FDI's dither to the healthy struts' actuator commands.
+    pub dither: bool,
+}
+
+/// Why the fault-aware controller could not be built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultAwareError {
+    /// The attitude parameters.
+    Params(ParamError),
+    /// The strut monitor's parameters.
+    Fdi(FdiParamError),
+    /// The reconfiguration table.
+    Table(ReconfigError),
+    /// The monitor, the table and the frames disagree on the strut count.
+    StrutCount,
+}
+
+impl core::fmt::Display for FaultAwareError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Params(e) => write!(f, "attitude parameters: {e:?}"),
+            Self::Fdi(e) => write!(f, "strut monitor: {e}"),
+            Self::Table(e) => write!(f, "{e}"),
+            Self::StrutCount => write!(f, "the strut monitor and the reconfiguration table disagree on the strut count"),
+        }
+    }
+}
+
+impl core::error::Error for FaultAwareError {}
+
+/// What the fault-aware controller reports beyond the command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultAwareTelemetry<T> {
+    /// Confirmed failures by strut index (`None`: healthy or not judged).
+    pub confirmed: [Option<FaultKind>; MAX_STRUTS],
+    /// Tick at which each failure was confirmed.
+    pub confirmed_tick: [Option<u64>; MAX_STRUTS],
+    /// Lost bus attitude axes (unit, bus frame), first `n_lost_axes` used.
+    pub lost_axes: [Vector3<T>; 3],
+    /// How many.
+    pub n_lost_axes: u8,
+    /// Mechanisms the law holds.
+    pub mechanisms_held: u8,
+    /// Base ticks in [`Mode::Degraded`].
+    pub degraded_ticks: u64,
+}
+
+impl<T: RealField + Copy> Default for FaultAwareTelemetry<T> {
+    fn default() -> Self {
+        Self {
+            confirmed: [None; MAX_STRUTS],
+            confirmed_tick: [None; MAX_STRUTS],
+            lost_axes: [Vector3::zeros(); 3],
+            n_lost_axes: 0,
+            mechanisms_held: 0,
+            degraded_ticks: 0,
+        }
+    }
+}
+
+/// The fault-aware controller, with an event log of `LOG` entries. See the
+/// [module docs](self).
+#[derive(Debug, Clone)]
+pub struct FaultAwareController<T, const LOG: usize> {
+    base: BaselineController<T>,
+    fdi: StrutFdi<T>,
+    table: ReconfigTable<T>,
+    dither: bool,
+    log: EventLog<T, LOG>,
+    fractured: [bool; MAX_STRUTS],
+    lengths: [Option<T>; MAX_STRUTS],
+    /// Strut actuator forces commanded last tick (acting at this frame's samples), N.
+    applied_n: [T; MAX_STRUTS],
+    /// Integral states of the lost-axis corrections, m.
+    integrals: [T; MAX_STRUTS],
+    /// Attitude period, s.
+    period_s: T,
+    mode: Mode,
+    telemetry: FaultAwareTelemetry<T>,
+}
+
+fn code_value<T: RealField + Copy>(x: u8) -> T {
+    nalgebra::convert(f64::from(x))
+}
+
+impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
+    /// A controller for validated parameters, in [`Mode::Standby`] until the first
+    /// valid star-tracker sample, then [`Mode::Nominal`].
+    pub fn new(params: &FaultAwareParams<T>) -> Result<Self, FaultAwareError> {
+        let base = BaselineController::new(&params.base).map_err(FaultAwareError::Params)?;
+        let fdi = StrutFdi::new(&params.fdi).map_err(FaultAwareError::Fdi)?;
+        params.table.validate().map_err(FaultAwareError::Table)?;
+        if params.table.n_struts != params.fdi.n_struts {
+            return Err(FaultAwareError::StrutCount);
+        }
+        Ok(Self {
+            base,
+            fdi,
+            table: params.table,
+            dither: params.dither,
+            log: EventLog::new(),
+            fractured: [false; MAX_STRUTS],
+            lengths: [None; MAX_STRUTS],
+            applied_n: [T::zero(); MAX_STRUTS],
+            integrals: [T::zero(); MAX_STRUTS],
+            period_s: T::one() / params.base.rate_hz,
+            mode: Mode::Nominal,
+            telemetry: FaultAwareTelemetry::default(),
+        })
+    }
+
+    /// The baseline law inside (estimator, gains, steering, counters).
+    pub fn baseline(&self) -> &BaselineController<T> {
+        &self.base
+    }
+
+    /// The strut monitor.
+    pub fn fdi(&self) -> &StrutFdi<T> {
+        &self.fdi
+    }
+
+    /// The event log (drain it into telemetry with [`EventLog::drain`]).
+    pub fn events(&self) -> &EventLog<T, LOG> {
+        &self.log
+    }
+
+    /// Drains up to `out.len()` events, oldest first; returns how many.
+    pub fn drain_events(&mut self, out: &mut [Event<T>]) -> usize {
+        self.log.drain(out)
+    }
+
+    /// What is confirmed and lost.
+    pub fn telemetry(&self) -> &FaultAwareTelemetry<T> {
+        &self.telemetry
+    }
+
+    /// Sets the target attitude `q_inertial_from_target`.
+    pub fn set_target(&mut self, q: nalgebra::UnitQuaternion<T>) {
+        self.base.set_target(q);
+    }
+
+    /// Takes in the FDI's new confirmations.
+    fn reconfigure(&mut self, tick: u64) {
+        let decisions = self.fdi.decisions();
+        let n = usize::from(self.table.n_struts);
+        let mut changed = false;
+        for (i, d) in decisions.iter().enumerate().take(n) {
+            let Some(kind) = d.fault() else { continue };
+            let Some(slot) = self.telemetry.confirmed.get_mut(i) else { continue };
+            if slot.is_some() {
+                continue;
+            }
+            *slot = Some(kind);
+            if let Some(t) = self.telemetry.confirmed_tick.get_mut(i) {
+                *t = Some(tick);
+            }
+            changed = true;
+            if kind == FaultKind::Fractured {
+                if let Some(f) = self.fractured.get_mut(i) {
+                    *f = true;
+                }
+                if let Some(g) = self.table.fractured.get(i).filter(|g| g.has_mechanism) {
+                    let k = usize::from(self.telemetry.n_lost_axes);
+                    if let Some(a) = self.telemetry.lost_axes.get_mut(k) {
+                        *a = g.lost_axis;
+                        self.telemetry.n_lost_axes = self.telemetry.n_lost_axes.saturating_add(1);
+                    }
+                    let strut = u8::try_from(i + 1).unwrap_or(NO_STRUT);
+                    self.log.push(Event::new(tick, Severity::Critical, EventCode::AxisLost, strut, [g.lost_axis.x, g.lost_axis.y]));
+                }
+            }
+        }
+        if changed && self.mode != Mode::Degraded {
+            self.log.push(Event::new(
+                tick,
+                Severity::Critical,
+                EventCode::ModeChange,
+                NO_STRUT,
+                [code_value(Mode::Degraded as u8), code_value(self.mode as u8)],
+            ));
+            self.mode = Mode::Degraded;
+        }
+    }
+
+    /// One base tick. Returns the command (finite for any frame).
+    pub fn step(&mut self, frame: &SensorFrame<T>) -> ActuatorCommand<T> {
+        self.fdi.step(frame, &self.applied_n, &mut self.log);
+        self.reconfigure(frame.tick);
+        if frame.struts_fresh {
+            let n = usize::from(self.table.n_struts);
+            for (i, (slot, l)) in self.lengths.iter_mut().zip(frame.strut_length_m.iter()).enumerate().take(n) {
+                let faulty = matches!(self.fdi.decisions().get(i), Some(StrutDecision::SensorFault));
+                *slot = if l.is_finite() && !faulty { Some(*l) } else { None };
+            }
+        }
+        let (table, fractured, lengths, integrals, period_s) =
+            (&self.table, &self.fractured, &self.lengths, &mut self.integrals, self.period_s);
+        let gains = *self.base.gains();
+        let mut held = 0usize;
+        let mode = if self.base.estimator().attitude().is_some() { self.mode } else { Mode::Standby };
+        let mut cmd = self.base.step_shaped(frame, mode, |c| {
+            if mode != Mode::Degraded {
+                return c.torque_pd;
+            }
+            let inputs =
+                HoldInputs { strut_length_m: lengths, omega_up_rad_s: c.omega_up_rad_s, omega_bus_rad_s: c.omega_bus_rad_s, period_s };
+            let (t, n) = degraded_torque(table, fractured, (&gains.kp_nm, &gains.kd_nms), &c.error, &inputs, integrals);
+            held = n;
+            t
+        });
+        if held > 0 {
+            self.telemetry.mechanisms_held = u8::try_from(held).unwrap_or(u8::MAX);
+        }
+        if self.mode == Mode::Degraded {
+            self.telemetry.degraded_ticks = self.telemetry.degraded_ticks.saturating_add(1);
+        }
+        if self.dither {
+            let d = self.fdi.dither_command(frame.tick);
+            let decisions = self.fdi.decisions();
+            for ((out, u), dec) in cmd.strut_force_cmd_n.iter_mut().zip(d.iter()).zip(decisions.iter()) {
+                // A failed strut's actuator does nothing useful; leave it at zero.
+                *out = if dec.fault().is_none() && u.is_finite() { *u } else { T::zero() };
+            }
+        }
+        self.applied_n = cmd.strut_force_cmd_n;
+        cmd
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    extern crate std;
+    use std::string::ToString;
+
+    #[test]
+    fn error_messages_name_the_part() {
+        let e = FaultAwareError::Table(ReconfigError::HoldLimit);
+        assert!(e.to_string().contains("hold_torque_limit_nm"));
+    }
+}

@@ -1,0 +1,215 @@
+//! Figures of a run's strut failures, taken on the plant side: what the flight software
+//! detected (from its telemetry events, so a software-in-the-loop run counts the same),
+//! false alarms, end-stop contacts of the plant, the lost axes and the pointing error
+//! about the axes that remain controllable.
+//!
+//! - a **detection** is the first `FaultIsolated` event of a strut that failed in the
+//!   scenario, of the right kind, at or after its onset; `detected_s` is the tick time;
+//! - a **false alarm** is any other `FaultIsolated` event (a healthy strut, the wrong
+//!   kind, or before the onset);
+//! - an **end-stop contact** starts at a base tick where some strut's end-stop force is
+//!   non-zero and was zero at the tick before; its time is counted in base ticks;
+//!   `after_detection` counts the contacts that begin after the last detection;
+//! - a **lost axis** comes with each detected fracture that leaves a mechanism
+//!   (`analysis::mechanism`); the controllable pointing error is the attitude error
+//!   without its components along the lost axes, over the same last 20 % as the
+//!   pointing error (`metrics`).
+
+use nalgebra::Vector3;
+use serde::Serialize;
+use vip_fsw::FaultKind;
+use vip_fsw::events::EventCode;
+use vip_model::dynamics::Evaluation;
+use vip_model::{Failure, StrutModel, VipConfig};
+use vip_msgs::TelemetryMsg;
+
+use crate::analysis::mechanism::mechanism;
+use crate::metrics::WINDOW_FRACTION;
+
+/// One detection.
+#[derive(Debug, Clone, Serialize)]
+pub struct Detection {
+    /// Strut id.
+    pub strut: u8,
+    /// `fractured` or `stuck`.
+    pub kind: &'static str,
+    /// Onset in the scenario, s.
+    pub onset_s: f64,
+    /// Tick time of the isolation, s.
+    pub detected_s: f64,
+    /// Latency, ms.
+    pub latency_ms: f64,
+}
+
+/// One false alarm.
+#[derive(Debug, Clone, Serialize)]
+pub struct FalseAlarm {
+    /// Strut id.
+    pub strut: u8,
+    /// The kind reported.
+    pub kind: &'static str,
+    /// When, s.
+    pub at_s: f64,
+}
+
+/// End-stop contacts.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Contacts {
+    /// Contacts (rising edges over all struts).
+    pub count: u32,
+    /// Total time with some strut in contact, s.
+    pub total_time_s: f64,
+    /// Contacts that began after the last detection.
+    pub after_detection: u32,
+}
+
+/// A lost axis.
+#[derive(Debug, Clone, Serialize)]
+pub struct LostAxis {
+    /// The fractured strut.
+    pub strut: u8,
+    /// Unit axis, bus frame.
+    pub axis: [f64; 3],
+}
+
+/// The failure figures of `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultFigures {
+    /// Detections.
+    pub detections: Vec<Detection>,
+    /// False alarms.
+    pub false_alarms: Vec<FalseAlarm>,
+    /// End-stop contacts.
+    pub end_stop_contacts: Contacts,
+    /// Lost axes.
+    pub lost_axes: Vec<LostAxis>,
+    /// RMS of the error without the lost axes, last 20 %, deg.
+    pub controllable_pointing_error_rms_deg: f64,
+    /// Maximum of the same, deg.
+    pub controllable_pointing_error_max_deg: f64,
+    /// Largest error about a lost axis over the run, deg.
+    pub lost_axis_error_max_deg: f64,
+}
+
+/// The tracker.
+pub struct FaultTracker {
+    failures: Vec<Failure>,
+    cfg: VipConfig,
+    duration_s: f64,
+    tick_s: f64,
+    detections: Vec<Detection>,
+    false_alarms: Vec<FalseAlarm>,
+    contacts: Contacts,
+    in_contact: bool,
+    last_detection_s: Option<f64>,
+    lost: Vec<LostAxis>,
+    sum_sq: f64,
+    n: u64,
+    max: f64,
+    lost_max: f64,
+}
+
+fn kind_of(code: f64) -> Option<FaultKind> {
+    // Event values carry small integer codes exactly.
+    if code == 1.0 {
+        Some(FaultKind::Fractured)
+    } else if code == 2.0 {
+        Some(FaultKind::Stuck)
+    } else {
+        None
+    }
+}
+
+impl FaultTracker {
+    /// A tracker for a run of `duration_s` with base tick `tick_s`.
+    pub fn new(cfg: &VipConfig, failures: &[Failure], duration_s: f64, tick_s: f64) -> Self {
+        Self {
+            failures: failures.to_vec(),
+            cfg: cfg.clone(),
+            duration_s,
+            tick_s,
+            detections: Vec::new(),
+            false_alarms: Vec::new(),
+            contacts: Contacts::default(),
+            in_contact: false,
+            last_detection_s: None,
+            lost: Vec::new(),
+            sum_sq: 0.0,
+            n: 0,
+            max: 0.0,
+            lost_max: 0.0,
+        }
+    }
+
+    /// The telemetry of the tick at `t_s`.
+    pub fn telemetry(&mut self, t_s: f64, tm: &TelemetryMsg) {
+        for e in tm.events() {
+            if u8::try_from(e.code).ok() != Some(EventCode::FaultIsolated.code()) {
+                continue;
+            }
+            let Some(kind) = kind_of(e.values[0]) else { continue };
+            let strut = e.strut;
+            let t = e.tick as f64 * self.tick_s;
+            let matching = self.failures.iter().find(|f| f.strut == strut && f.kind.name() == kind.name() && t + 1e-9 >= f.at_s);
+            let already = self.detections.iter().any(|d| d.strut == strut);
+            match matching {
+                Some(f) if !already => {
+                    self.detections.push(Detection {
+                        strut,
+                        kind: kind.name(),
+                        onset_s: f.at_s,
+                        detected_s: t,
+                        latency_ms: 1e3 * (t - f.at_s),
+                    });
+                    self.last_detection_s = Some(t_s);
+                    if kind == FaultKind::Fractured
+                        && let Ok(Some(m)) = mechanism(&self.cfg, StrutModel::Massless, strut)
+                    {
+                        self.lost.push(LostAxis { strut, axis: m.lost_axis });
+                    }
+                }
+                _ => self.false_alarms.push(FalseAlarm { strut, kind: kind.name(), at_s: t }),
+            }
+        }
+    }
+
+    /// The plant at the tick at `t_s`: its struts and the attitude error (deg).
+    pub fn plant(&mut self, t_s: f64, eval: &Evaluation, err_deg: &Vector3<f64>) {
+        let contact = eval.struts.iter().take(eval.n_struts).any(|s| s.end_stop_force_n != 0.0);
+        if contact {
+            self.contacts.total_time_s += self.tick_s;
+            if !self.in_contact {
+                self.contacts.count += 1;
+                if self.last_detection_s.is_some() {
+                    self.contacts.after_detection += 1;
+                }
+            }
+        }
+        self.in_contact = contact;
+        let mut e = *err_deg;
+        for l in &self.lost {
+            let a = Vector3::from(l.axis);
+            self.lost_max = self.lost_max.max(a.dot(err_deg).abs());
+            e -= a * a.dot(&e);
+        }
+        if t_s >= (1.0 - WINDOW_FRACTION) * self.duration_s {
+            let n = e.norm();
+            self.sum_sq += n * n;
+            self.n += 1;
+            self.max = self.max.max(n);
+        }
+    }
+
+    /// The figures.
+    pub fn finish(self) -> FaultFigures {
+        FaultFigures {
+            detections: self.detections,
+            false_alarms: self.false_alarms,
+            end_stop_contacts: self.contacts,
+            lost_axes: self.lost,
+            controllable_pointing_error_rms_deg: if self.n > 0 { (self.sum_sq / self.n as f64).sqrt() } else { 0.0 },
+            controllable_pointing_error_max_deg: self.max,
+            lost_axis_error_max_deg: self.lost_max,
+        }
+    }
+}

@@ -1,0 +1,197 @@
+//! The fault-aware controller in the closed loop (plant, CMGs, sensors, noise and rotor
+//! imbalance on): detection of every single-strut failure, what it keeps of the
+//! attitude after reconfiguration, and no false alarms.
+
+use fsw_sim::scenario::{ControllerKind, Scenario, load_scenario};
+use fsw_sim::sim::{self, Summary};
+use vip_model::{Failure, FailureKind};
+use vip_tests::workspace_root;
+
+fn scenario(name: &str) -> Scenario {
+    load_scenario(&workspace_root().join("scenarios").join(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// An onset not aligned with any tick of the 1 kHz monitor or the 100 Hz attitude loop.
+const ONSET_S: f64 = 20.0123;
+
+fn run(base: &Scenario, controller: ControllerKind, failure: Option<(u8, FailureKind)>) -> Summary {
+    let mut scn = base.clone();
+    scn.controller = controller;
+    scn.failures = failure.map(|(strut, kind)| Failure { strut, kind, at_s: ONSET_S }).into_iter().collect();
+    sim::run(&scn, None, |_| {}).unwrap().summary
+}
+
+/// Every single-strut failure of the six- and the eight-strut platform, 120 s with the
+/// failure at 20.0123 s: the strut and kind identified within 20 ms, nothing else
+/// flagged; then
+/// - six struts, fractured: no end-stop contact after the detection, the lost axis
+///   reported, the two controllable axes within twice the nominal pointing error, the
+///   error about the lost axis bounded (below 0.1 deg: it drifts with the momentum the
+///   satellite had along it, `docs/fault-aware.md`);
+/// - stuck (six or eight struts) and fractured (eight): stable, pointing within twice
+///   nominal.
+///
+/// "Nominal" is the fault-aware controller's own run without a failure (dither on).
+#[test]
+fn val_every_single_failure_is_handled() {
+    let mut problems = Vec::new();
+    for (file, n) in [("nominal.toml", 6u8), ("octostrut-fractured-strut-1.toml", 8)] {
+        let base = scenario(file);
+        let nominal = run(&base, ControllerKind::FaultAware, None);
+        assert!(nominal.figures.stable && nominal.faults.false_alarms.is_empty(), "{file}: nominal {:?}", nominal.verdict);
+        let p_nom = nominal.figures.pointing_error_rms_deg;
+        println!("{file}: nominal pointing RMS {p_nom:.5} deg");
+        for kind in [FailureKind::Fractured, FailureKind::Stuck] {
+            for strut in 1..=n {
+                let s = run(&base, ControllerKind::FaultAware, Some((strut, kind)));
+                let label = format!("{file} strut {strut} {}", kind.name());
+                let det = s.faults.detections.first();
+                let latency = det.map_or(f64::INFINITY, |d| d.latency_ms);
+                let c = s.faults.end_stop_contacts;
+                println!(
+                    "{label:>45}: detected in {latency:.1} ms, false alarms {}, contacts after detection {}, pointing {:.5} \
+                     (controllable {:.5}) deg, lost axis max {:.4} deg, stable {}",
+                    s.faults.false_alarms.len(),
+                    c.after_detection,
+                    s.figures.pointing_error_rms_deg,
+                    s.faults.controllable_pointing_error_rms_deg,
+                    s.faults.lost_axis_error_max_deg,
+                    s.figures.stable
+                );
+                let identified = s.faults.detections.len() == 1 && det.is_some_and(|d| d.strut == strut && d.kind == kind.name());
+                if !identified || latency > 20.0 || !s.faults.false_alarms.is_empty() {
+                    problems.push(format!("{label}: detections {:?}, false alarms {:?}", s.faults.detections, s.faults.false_alarms));
+                }
+                if n == 6 && kind == FailureKind::Fractured {
+                    let ok = c.after_detection == 0
+                        && s.faults.lost_axes.len() == 1
+                        && s.faults.controllable_pointing_error_rms_deg <= 2.0 * p_nom
+                        && s.faults.lost_axis_error_max_deg < 0.1;
+                    if !ok {
+                        problems.push(format!("{label}: degraded mode {:?}", s.faults));
+                    }
+                } else if !(s.figures.stable && s.figures.pointing_error_rms_deg <= 2.0 * p_nom && s.faults.lost_axes.is_empty()) {
+                    problems.push(format!("{label}: {}", s.verdict));
+                }
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// The baseline in the fractured slew scenario (strut 1 fractures at 5 s, during the
+/// initial transient), for comparison: it rides the end stops (the contacts are what
+/// hold its attitude, `docs/analysis.md`); the fault-aware controller never touches them
+/// after its detection, and pays with the drift about the lost axis that the momentum
+/// at the failure leaves (`docs/fault-aware.md`): the controllable axes still hold.
+#[test]
+fn val_baseline_rides_the_end_stops_fault_aware_does_not() {
+    let base = scenario("fractured-strut-1-slew.toml");
+    let mut aware = base.clone();
+    aware.controller = ControllerKind::FaultAware;
+    let baseline = sim::run(&base, None, |_| {}).unwrap().summary;
+    let aware = sim::run(&aware, None, |_| {}).unwrap().summary;
+    println!(
+        "baseline contacts {:?}, fault-aware {:?}, fault-aware controllable pointing {:.5} deg, lost axis max {:.3} deg",
+        baseline.faults.end_stop_contacts,
+        aware.faults.end_stop_contacts,
+        aware.faults.controllable_pointing_error_rms_deg,
+        aware.faults.lost_axis_error_max_deg
+    );
+    assert!(baseline.faults.end_stop_contacts.count > 0 && baseline.faults.detections.is_empty());
+    assert_eq!(aware.faults.end_stop_contacts.after_detection, 0);
+    assert!(aware.faults.controllable_pointing_error_rms_deg < 0.5, "the two controllable axes follow the slew");
+}
+
+/// One hour of the nominal scenario with noise and imbalance under the fault-aware
+/// controller: no false alarm. About 20 s in release mode (`.ci/run` runs it).
+#[test]
+#[ignore = "one simulated hour: run with --ignored in release mode"]
+fn val_no_false_alarm_in_one_hour() {
+    let mut scn = scenario("nominal.toml");
+    scn.controller = ControllerKind::FaultAware;
+    scn.duration_s = 3600.0;
+    let started = std::time::Instant::now();
+    let s = sim::run(&scn, None, |_| {}).unwrap().summary;
+    println!("one hour in {:.1} s: false alarms {:?}, stable {}", started.elapsed().as_secs_f64(), s.faults.false_alarms, s.figures.stable);
+    assert!(s.faults.false_alarms.is_empty() && s.faults.detections.is_empty());
+    assert!(s.figures.stable);
+}
+
+/// The fault-aware controller in `f32` (the onboard build) on the closed loop of the
+/// fractured-strut scenario, against the same in `f64`: neither touches the end stops, and
+/// the bus attitude error of the two runs stays within 1e-5 deg of each other over the
+/// whole run (measured: 1.3e-7 deg; the f32 rounding of the commands, relative 1e-7,
+/// moves the heavy bus by next to nothing; the bound leaves a factor of 75).
+#[test]
+fn val_f32_flight_software_tracks_f64() {
+    use fsw_sim::fault_params::fault_aware_params;
+    use fsw_sim::plots::Timeseries;
+    use fsw_sim::sim::FswLink;
+    use nalgebra::UnitQuaternion;
+    use vip_fsw::{ActuatorCommand, FaultAwareController, SensorFrame};
+
+    struct F32Link(FaultAwareController<f32, 64>, UnitQuaternion<f64>);
+    impl FswLink for F32Link {
+        fn exchange(&mut self, f: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
+            if *target != self.1 {
+                self.1 = *target;
+                self.0.set_target(nalgebra::convert(*target));
+            }
+            let g = |x: [f64; 3]| x.map(|v| v as f32);
+            let s = SensorFrame::<f32> {
+                tick: f.tick,
+                time_s: f.time_s as f32,
+                star_q_inertial_from_bus: f.star_q_inertial_from_bus.map(|v| v as f32),
+                star_fresh: f.star_fresh,
+                omega_bus_rad_s: g(f.omega_bus_rad_s),
+                bus_gyro_fresh: f.bus_gyro_fresh,
+                omega_up_rad_s: g(f.omega_up_rad_s),
+                up_gyro_fresh: f.up_gyro_fresh,
+                strut_length_m: f.strut_length_m.map(|v| v as f32),
+                strut_force_n: f.strut_force_n.map(|v| v as f32),
+                n_struts: f.n_struts,
+                struts_fresh: f.struts_fresh,
+                gimbal_angle_rad: f.gimbal_angle_rad.map(|v| v as f32),
+                gimbal_rate_rad_s: f.gimbal_rate_rad_s.map(|v| v as f32),
+            };
+            let c = self.0.step(&s);
+            Ok(ActuatorCommand {
+                tick: c.tick,
+                gimbal_rate_cmd_rad_s: c.gimbal_rate_cmd_rad_s.map(f64::from),
+                strut_force_cmd_n: c.strut_force_cmd_n.map(f64::from),
+                mode: c.mode,
+                torque_cmd_up_nm: c.torque_cmd_up_nm.map(f64::from),
+                singularity_measure: f64::from(c.singularity_measure),
+            })
+        }
+    }
+
+    let mut scn = scenario("fractured-strut-1.toml");
+    scn.controller = ControllerKind::FaultAware;
+    let dir = std::env::temp_dir().join(format!("vip-f32-{}", std::process::id()));
+    let s64 = sim::run(&scn, Some(&dir.join("f64")), |_| {}).unwrap().summary;
+    let p = fault_aware_params::<f32>(&scn.config, scn.fault_aware.dither_n).unwrap();
+    let mut link = F32Link(FaultAwareController::new(&p).unwrap(), UnitQuaternion::identity());
+    let s32 = sim::run_with(&scn, Some(&dir.join("f32")), &mut link, |_| {}).unwrap().summary;
+    let a = Timeseries::read_csv(&dir.join("f64").join("timeseries.csv")).unwrap();
+    let b = Timeseries::read_csv(&dir.join("f32").join("timeseries.csv")).unwrap();
+    let mut worst: f64 = 0.0;
+    for axis in ["x", "y", "z"] {
+        let name = format!("att_err_{axis}_deg");
+        for (x, y) in a.require(&name).unwrap().iter().zip(b.require(&name).unwrap()) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!(
+        "f32 vs f64: attitude error differs by {worst:.2e} deg at most; pointing {:.5} vs {:.5} deg",
+        s32.figures.pointing_error_rms_deg, s64.figures.pointing_error_rms_deg
+    );
+    assert!(worst < 1e-5, "{worst} deg");
+    // This link carries no telemetry, so the f32 run has no detections to count: compare
+    // what the plant saw instead, no contact at all in either run.
+    assert_eq!(s32.faults.end_stop_contacts.count, 0);
+    assert_eq!(s64.faults.end_stop_contacts.count, 0);
+    assert_eq!(s64.faults.detections.len(), 1);
+}
