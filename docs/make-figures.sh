@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Regenerates the figures and tables of docs/results.md: runs the shipped scenarios
-# and puts them side by side. Run from anywhere: bash docs/make-figures.sh
+# Regenerates the figures and tables of docs/results.md (runs the shipped scenarios
+# and puts them side by side), of docs/fault-aware.md (baseline vs fault-aware) and of
+# docs/analysis.md (the frequency-domain study). Run from anywhere: bash docs/make-figures.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p fsw-sim
@@ -12,3 +13,11 @@ done
 "$sim" compare out/nominal out/fractured-strut-1 out/stuck-strut-1 out/octostrut-fractured-strut-1 out/rigid-mount --out docs/figures/hold
 "$sim" compare out/nominal out/nominal-quiet out/stuck-strut-1 out/stuck-strut-1-quiet --out docs/figures/jitter
 "$sim" compare out/nominal-slew out/fractured-strut-1-slew out/stuck-strut-1-slew --out docs/figures/slew
+for s in nominal-fault-aware fractured-strut-1-fault-aware stuck-strut-1-fault-aware fractured-strut-1-slew-fault-aware \
+         octostrut-fractured-strut-1-fault-aware; do
+  "$sim" run "scenarios/$s.toml" --out "out/$s"
+done
+"$sim" compare out/fractured-strut-1 out/fractured-strut-1-fault-aware out/fractured-strut-1-slew \
+  out/fractured-strut-1-slew-fault-aware --out docs/figures/fault-aware
+"$sim" analyse config/vip-reference.toml --out docs/figures/analysis
+"$sim" analyse config/vip-octostrut.toml --out out/analysis-octostrut

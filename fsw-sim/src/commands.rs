@@ -133,3 +133,210 @@ pub fn bench(scenario: &Path, repeat: usize) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The options of `fsw-sim bode`.
+#[derive(Debug, Clone)]
+pub struct BodeArgs {
+    /// Configuration file.
+    pub config: std::path::PathBuf,
+    /// Failure set.
+    pub fail: Vec<FailureSpec>,
+    /// Bus free or held.
+    pub bus: BusMode,
+    /// Input channel name.
+    pub input: String,
+    /// Output channel name.
+    pub output: String,
+    /// Lowest frequency, Hz.
+    pub from_hz: f64,
+    /// Highest frequency, Hz.
+    pub to_hz: f64,
+    /// Number of log-spaced frequencies.
+    pub points: usize,
+    /// Strut fidelity.
+    pub strut_model: String,
+    /// One JSON object on stdout instead of a table.
+    pub json: bool,
+    /// Where the plots go (default: out/bode).
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// `fsw-sim bode`: magnitude and phase of one channel pair, as a table or JSON, and plots.
+pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
+    use crate::analysis::linear::{self, Input, LinearOptions, Output};
+    let cfg = load_config(&args.config)?;
+    let model = StrutModel::parse(&args.strut_model)
+        .with_context(|| format!("--strut-model {}: expected massless or two-piece", args.strut_model))?;
+    check_failures(&args.fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
+    let input = Input::parse(&args.input, &cfg).map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let output = Output::parse(&args.output, &cfg).map_err(|e| anyhow::anyhow!("--{e}"))?;
+    if !(args.from_hz > 0.0 && args.to_hz > args.from_hz && args.to_hz.is_finite()) {
+        anyhow::bail!("--from {} --to {}: need 0 < from < to (Hz)", args.from_hz, args.to_hz);
+    }
+    if args.points < 2 {
+        anyhow::bail!("--points {}: need at least 2 frequencies", args.points);
+    }
+    if args.bus == BusMode::Fixed && matches!(output, Output::BusAttitude(_) | Output::BusRate(_)) {
+        anyhow::bail!("--output {}: the bus is held fixed (--bus fixed), its attitude and rate are zero", args.output);
+    }
+    let ss = linear::state_space(&cfg, &args.fail, &LinearOptions::new(model, args.bus))?;
+    let freqs = linear::log_space(args.from_hz, args.to_hz, args.points);
+    let points = linear::bode(&ss, input, output, &freqs)?;
+    let (in_name, out_name) = (input.name(&cfg), output.name(&cfg));
+    let failures = crate::analysis::report::failure_label(&args.fail);
+    let dir = args.out.clone().unwrap_or_else(|| Path::new("out").join("bode"));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let label = format!("{failures}, bus {}", args.bus.name());
+    let stem = format!("bode-{in_name}-to-{out_name}");
+    let curves = [crate::analysis::report::BodeCurve { label: label.clone(), points: points.clone() }];
+    let title = format!("{out_name} / {in_name} [{} / {}]", output.unit(), input.unit());
+    let written = crate::analysis::report::write_bode_plots(&dir, &stem, &title, &curves)?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let obj = serde_json::json!({
+            "config": args.config.display().to_string(),
+            "strut_model": model.name(),
+            "failures": args.fail,
+            "bus": args.bus.name(),
+            "input": in_name,
+            "output": out_name,
+            "points": points,
+        });
+        serde_json::to_writer(&mut out, &obj)?;
+        writeln!(out)?;
+    } else {
+        writeln!(out, "{title}: {label}, {} strut model", model.name())?;
+        writeln!(out, "{:>14}  {:>14}  {:>11}", "frequency [Hz]", "magnitude [dB]", "phase [deg]")?;
+        for p in &points {
+            writeln!(out, "{:>14.6}  {:>14.3}  {:>11.2}", p.frequency_hz, p.magnitude_db, p.phase_deg)?;
+        }
+    }
+    let plots = written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+    if args.json {
+        eprintln!("plots: {plots}");
+    } else {
+        writeln!(out, "plots: {plots}")?;
+    }
+    Ok(())
+}
+
+/// `fsw-sim margins`: the attitude loop through the platform for one failure set.
+pub fn margins(config: &Path, fail: &[FailureSpec], strut_model: &str, json: bool) -> anyhow::Result<()> {
+    use crate::analysis::margins::{MarginOptions, margins};
+    let cfg = load_config(config)?;
+    let model = StrutModel::parse(strut_model).with_context(|| format!("--strut-model {strut_model}: expected massless or two-piece"))?;
+    check_failures(fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
+    let opts = MarginOptions { strut_model: model, ..MarginOptions::default() };
+    let r = margins(&cfg, fail, &opts)?;
+    let mut out = std::io::stdout().lock();
+    if json {
+        serde_json::to_writer(&mut out, &r)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(out, "{}", crate::analysis::report::margins_text(&r))?;
+    Ok(())
+}
+
+/// `fsw-sim analyse`: the frequency-domain study of a configuration into `out`.
+pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<()> {
+    let cfg = load_config(config)?;
+    let model = StrutModel::parse(strut_model).with_context(|| format!("--strut-model {strut_model}: expected massless or two-piece"))?;
+    let name = config.file_name().map_or_else(|| config.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let study = crate::analysis::report::analyse(&cfg, &name, model, out)?;
+    let mut o = std::io::stdout().lock();
+    writeln!(o, "{:<14} {:<12} {:<9} {:>22}", "failures", "verdict", "regime", "phase margin x/y/z [deg]")?;
+    for r in &study.margins {
+        let pm: Vec<String> = r.axes.iter().map(|a| a.phase_margin_deg.map_or("inf".into(), |p| format!("{p:.1}"))).collect();
+        writeln!(
+            o,
+            "{:<14} {:<12} {:<9} {:>22}",
+            crate::analysis::report::failure_label(&r.failures),
+            if r.stable { "stable" } else { "NOT stable" },
+            r.regime,
+            pm.join(" / ")
+        )?;
+    }
+    writeln!(o, "done in {:.2} s; report in {}", study.wall_time_s, out.join("report.md").display())?;
+    Ok(())
+}
+
+/// `fsw-sim param-table`: the fault-aware controller's `f32` parameters of `config` as
+/// Rust source ([`crate::param_table`]), written to `out` or printed. The header names
+/// the configuration by the path as given (use a path relative to the workspace root).
+pub fn param_table(config: &Path, dither_amplitude_n: f64, out: Option<&Path>) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
+    let config_name = config.display().to_string().replace('\\', "/");
+    let out_name = out.map(|o| o.display().to_string().replace('\\', "/"));
+    let src = crate::param_table::TableSource {
+        config_name: &config_name,
+        config_text: &text,
+        dither_amplitude_n,
+        out_name: out_name.as_deref(),
+    };
+    let code = crate::param_table::param_table(&src)?;
+    match out {
+        Some(path) => {
+            std::fs::write(path, &code).with_context(|| format!("writing {}", path.display()))?;
+            eprintln!("wrote {} ({} bytes) from {config_name}", path.display(), code.len());
+        }
+        None => std::io::stdout().lock().write_all(code.as_bytes())?,
+    }
+    Ok(())
+}
+
+/// `fsw-sim failure-table`: every single-strut failure of the scenario's platform at
+/// `onset_s`, run with the baseline and the fault-aware controller; a Markdown table.
+pub fn failure_table(scenario: &Path, onset_s: f64) -> anyhow::Result<()> {
+    use crate::scenario::ControllerKind;
+    use vip_model::{Failure, FailureKind};
+    let base = crate::scenario::load_scenario(scenario)?;
+    if !(0.0..base.duration_s).contains(&onset_s) {
+        anyhow::bail!("--onset {onset_s}: must lie in [0, {}) s, the scenario's duration", base.duration_s);
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{}: {} struts, {} s, failure at {onset_s} s; pointing = RMS of the error over the last 20 %, deg\n",
+        base.name,
+        base.config.n_struts(),
+        base.duration_s
+    )?;
+    writeln!(
+        out,
+        "| failure | baseline: stable | pointing | end-stop contacts | fault-aware: detected [ms] | false alarms | contacts after detection | pointing | controllable axes | lost axis max [deg] |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|")?;
+    let mut cases = vec![None];
+    for kind in [FailureKind::Fractured, FailureKind::Stuck] {
+        for s in &base.config.struts {
+            cases.push(Some(Failure { strut: s.id, kind, at_s: onset_s }));
+        }
+    }
+    for case in cases {
+        let mut runs = Vec::new();
+        for controller in [ControllerKind::Baseline, ControllerKind::FaultAware] {
+            let mut scn = base.clone();
+            scn.controller = controller;
+            scn.failures = case.into_iter().collect();
+            runs.push(crate::sim::run(&scn, None, |_| {})?.summary);
+        }
+        let (b, a) = (&runs[0], &runs[1]);
+        let label = case.map_or("none".to_string(), |f| format!("{} {}", f.kind.name(), f.strut));
+        let det = a.faults.detections.first().map_or("-".to_string(), |d| format!("{:.1}", d.latency_ms));
+        writeln!(
+            out,
+            "| {label} | {} | {:.5} | {} ({:.2} s) | {det} | {} | {} | {:.5} | {:.5} | {:.4} |",
+            b.figures.stable,
+            b.figures.pointing_error_rms_deg,
+            b.faults.end_stop_contacts.count,
+            b.faults.end_stop_contacts.total_time_s,
+            a.faults.false_alarms.len(),
+            a.faults.end_stop_contacts.after_detection,
+            a.figures.pointing_error_rms_deg,
+            a.faults.controllable_pointing_error_rms_deg,
+            a.faults.lost_axis_error_max_deg
+        )?;
+    }
+    Ok(())
+}

@@ -53,12 +53,105 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// Bode diagram (magnitude and phase) of one input/output pair of the linear model.
+    Bode {
+        /// Configuration file.
+        config: PathBuf,
+        /// A failed strut, KIND:STRUT (repeatable).
+        #[arg(long = "fail", value_name = "KIND:STRUT")]
+        fail: Vec<FailureSpec>,
+        /// Bus free-floating or held fixed.
+        #[arg(long, value_enum, default_value = "free")]
+        bus: BusMode,
+        /// Input on the up platform: force-x|y|z, torque-x|y|z (up frame, at its centre of mass) or strut-N (actuator force).
+        #[arg(long)]
+        input: String,
+        /// Output: bus-force-x|y|z, bus-torque-x|y|z (the struts' wrench on the bus), bus-attitude-x|y|z, bus-rate-x|y|z,
+        /// strut-N-length, strut-N-force.
+        #[arg(long)]
+        output: String,
+        /// Lowest frequency, Hz.
+        #[arg(long = "from", default_value_t = 0.01)]
+        from_hz: f64,
+        /// Highest frequency, Hz.
+        #[arg(long = "to", default_value_t = 1000.0)]
+        to_hz: f64,
+        /// Number of log-spaced frequencies.
+        #[arg(long, default_value_t = 200)]
+        points: usize,
+        /// Strut fidelity.
+        #[arg(long = "strut-model", value_parser = ["massless", "two-piece"], default_value = "massless")]
+        strut_model: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Where the plots go (default: out/bode).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Gain and phase margins, crossover and closed-loop poles of the baseline attitude
+    /// loop through the platform, with a verdict, for a failure set.
+    Margins {
+        /// Configuration file.
+        config: PathBuf,
+        /// A failed strut, KIND:STRUT (repeatable).
+        #[arg(long = "fail", value_name = "KIND:STRUT")]
+        fail: Vec<FailureSpec>,
+        /// Strut fidelity.
+        #[arg(long = "strut-model", value_parser = ["massless", "two-piece"], default_value = "massless")]
+        strut_model: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The whole frequency-domain study: modes, Bode overlays of nominal vs fractured vs
+    /// stuck, margins of all single-strut failures; plots and report.md.
+    Analyse {
+        /// Configuration file.
+        config: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "out/analysis")]
+        out: PathBuf,
+        /// Strut fidelity.
+        #[arg(long = "strut-model", value_parser = ["massless", "two-piece"], default_value = "massless")]
+        strut_model: String,
+    },
+    /// Every single-strut failure of a scenario's platform, baseline vs fault-aware
+    /// controller: a Markdown table (detection, false alarms, end-stop contacts, pointing).
+    FailureTable {
+        /// Scenario file (its failures are replaced by each single failure in turn).
+        scenario: PathBuf,
+        /// Onset of the failure, s.
+        #[arg(long, default_value_t = 20.0123)]
+        onset: f64,
+    },
     /// Puts several runs side by side: a table and overlaid plots.
     Compare {
         /// Run directories written by `fsw-sim run`.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// Where to write compare.md and the plots (default: out/compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Software in the loop: runs a scenario with the flight software in a separate
+    /// process over iceoryx2, lockstep (outputs equal `run`'s) or paced in real time.
+    Sil(fsw_sim::sil::SilArgs),
+    /// The flight-software node of a `sil` run (started by the plant, or by hand with
+    /// `--node external`).
+    Node(fsw_sim::sil::NodeArgs),
+    /// Measures the link: lockstep ticks per second, real-time round trips, against a
+    /// Unix-domain socket carrying the same messages.
+    SilBench(fsw_sim::sil::bench::BenchArgs),
+    /// Writes the fault-aware controller's f32 parameters of a configuration as Rust
+    /// source (`pub fn params()`), for an onboard build without a configuration reader.
+    ParamTable {
+        /// Configuration file, relative to the workspace root (the header names it so).
+        config: PathBuf,
+        /// Strut-monitor dither amplitude, N (0: off).
+        #[arg(long, default_value_t = fsw_sim::scenario::DEFAULT_DITHER_N)]
+        dither: f64,
+        /// Output file (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -70,7 +163,29 @@ fn main() -> ExitCode {
         Command::Modes { config, fail, bus, strut_model, json } => fsw_sim::commands::modes(&config, &fail, bus, &strut_model, json),
         Command::Run { scenario, out } => fsw_sim::commands::run(&scenario, out.as_deref()),
         Command::Bench { scenario, repeat } => fsw_sim::commands::bench(&scenario, repeat),
+        Command::Bode { config, fail, bus, input, output, from_hz, to_hz, points, strut_model, json, out } => {
+            fsw_sim::commands::bode(&fsw_sim::commands::BodeArgs {
+                config,
+                fail,
+                bus,
+                input,
+                output,
+                from_hz,
+                to_hz,
+                points,
+                strut_model,
+                json,
+                out,
+            })
+        }
+        Command::Margins { config, fail, strut_model, json } => fsw_sim::commands::margins(&config, &fail, &strut_model, json),
+        Command::Analyse { config, out, strut_model } => fsw_sim::commands::analyse(&config, &out, &strut_model),
+        Command::FailureTable { scenario, onset } => fsw_sim::commands::failure_table(&scenario, onset),
         Command::Compare { dirs, out } => fsw_sim::commands::compare(&dirs, out.as_deref()),
+        Command::Sil(a) => fsw_sim::sil::sil_command(&a),
+        Command::Node(a) => fsw_sim::sil::node_command(&a),
+        Command::SilBench(a) => fsw_sim::sil::bench::bench_command(&a),
+        Command::ParamTable { config, dither, out } => fsw_sim::commands::param_table(&config, dither, out.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

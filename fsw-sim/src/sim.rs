@@ -1,5 +1,8 @@
-//! The closed-loop simulation of one scenario in one process: plant (bus, up
-//! platform, struts), CMG cluster, sensors and the flight software.
+//! The closed-loop simulation of one scenario: plant (bus, up platform, struts), CMG
+//! cluster, sensors, figures of merit and outputs on one side, the flight software on
+//! the other, behind [`FswLink`] ("given the sensor frame of tick k, the command of
+//! tick k"). [`run`] calls the controller directly ([`InProcess`]); the software in
+//! the loop (`crate::sil`) runs the same [`run_with`] through shared memory.
 //!
 //! Timing: the plant advances by the scenario's step `h` (RK4, the CMG gimbals in the
 //! same stages, the rotor imbalance evaluated at every stage time). Every
@@ -16,7 +19,7 @@ use std::time::Instant;
 use anyhow::Context;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
-use vip_fsw::{BaselineController, SensorFrame};
+use vip_fsw::{ActuatorCommand, BaselineController, SensorFrame};
 use vip_model::cmg::{CmgCluster, CmgState};
 use vip_model::dynamics::Evaluation;
 use vip_model::sensors::{Measurements, SensorSuite};
@@ -24,7 +27,100 @@ use vip_model::{Inputs, Plant, PlantState};
 
 use crate::fsw_params::fsw_params;
 use crate::metrics::{Figures, Metrics};
-use crate::scenario::Scenario;
+use crate::scenario::{ControllerKind, Scenario};
+
+/// The flight software as the host runs it: one controller of `vip-fsw`.
+pub trait Controller {
+    /// Sets the target attitude `q_inertial_from_target`.
+    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>);
+    /// One base tick.
+    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64>;
+    /// Fills strut health and the events of the last step into `out` (the caller has
+    /// set tick and mode). The default: every strut healthy, no events (the baseline).
+    fn telemetry(&mut self, out: &mut vip_msgs::TelemetryMsg) {
+        let _ = out;
+    }
+}
+
+impl Controller for BaselineController<f64> {
+    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>) {
+        BaselineController::set_target(self, q_inertial_from_target);
+    }
+
+    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64> {
+        BaselineController::step(self, frame)
+    }
+}
+
+/// The controller a scenario names (its `controller` key): a new controller is one
+/// arm here.
+pub fn controller(
+    kind: ControllerKind,
+    cfg: &vip_model::VipConfig,
+    settings: &crate::scenario::FaultAwareSettings,
+) -> anyhow::Result<Box<dyn Controller>> {
+    let params = fsw_params::<f64>(cfg);
+    let bad = |e: vip_fsw::ParamError| anyhow::anyhow!("flight software parameters: {e}");
+    Ok(match kind {
+        ControllerKind::Baseline => Box::new(BaselineController::new(&params).map_err(bad)?),
+        ControllerKind::FaultAware => Box::new(crate::fault_aware::HostFaultAware::new(cfg, settings)?),
+    })
+}
+
+/// The flight software seen from the plant: per base tick, the sensor frame and the
+/// ground's target attitude in, the command out. An error (a broken link) stops the
+/// run; the outputs written so far are marked incomplete.
+pub trait FswLink {
+    /// The command for `frame` (tick `frame.tick`).
+    fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>>;
+
+    /// The flight software's telemetry of the last exchange (mode, strut health, new
+    /// events), if the link carries it.
+    fn telemetry(&self) -> Option<&vip_msgs::TelemetryMsg> {
+        None
+    }
+
+    /// Extra figures for `summary.json` under `"realtime"` (none by default, so the
+    /// summary stays that of the single-process run).
+    fn realtime_summary(&self) -> Option<serde_json::Value> {
+        None
+    }
+}
+
+/// The flight software called directly, in the plant's process.
+pub struct InProcess {
+    fsw: Box<dyn Controller>,
+    target: UnitQuaternion<f64>,
+    telemetry: vip_msgs::TelemetryMsg,
+}
+
+impl InProcess {
+    /// The scenario's controller.
+    pub fn new(scn: &Scenario) -> anyhow::Result<Self> {
+        Ok(Self {
+            fsw: controller(scn.controller, &scn.config, &scn.fault_aware)?,
+            target: UnitQuaternion::identity(),
+            telemetry: vip_msgs::TelemetryMsg::default(),
+        })
+    }
+}
+
+impl FswLink for InProcess {
+    fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
+        if *target != self.target {
+            self.target = *target;
+            self.fsw.set_target(*target);
+        }
+        let cmd = self.fsw.step(frame);
+        self.telemetry = vip_msgs::TelemetryMsg { tick: frame.tick, mode: cmd.mode as u8, ..Default::default() };
+        self.fsw.telemetry(&mut self.telemetry);
+        Ok(cmd)
+    }
+
+    fn telemetry(&self) -> Option<&vip_msgs::TelemetryMsg> {
+        Some(&self.telemetry)
+    }
+}
 
 /// One failure as the summary lists it.
 #[derive(Debug, Clone, Serialize)]
@@ -69,6 +165,12 @@ pub struct Summary {
     pub error: Option<String>,
     /// One-sentence verdict.
     pub verdict: String,
+    /// Detections, false alarms, end-stop contacts, lost axes (flattened).
+    #[serde(flatten)]
+    pub faults: crate::fault_metrics::FaultFigures,
+    /// Real-time software-in-the-loop runs only: latency, deadline misses, jitter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<serde_json::Value>,
 }
 
 /// The time-series columns, in order (strut and gimbal columns expanded).
@@ -139,9 +241,14 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-/// Runs `scn`. With `out`, writes `timeseries.csv` and `summary.json` there (the caller
-/// adds plots and the report). `progress` is called with the fraction done.
-pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+/// Runs `scn` in one process. With `out`, writes `timeseries.csv` and `summary.json`
+/// there (the caller adds plots and the report). `progress` is called with the fraction done.
+pub fn run(scn: &Scenario, out: Option<&Path>, progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+    run_with(scn, out, &mut InProcess::new(scn)?, progress)
+}
+
+/// Runs `scn` with the flight software behind `fsw`: the plant side of [`run`].
+pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
     let cfg = &scn.config;
     let h = scn.step_s;
     let started = Instant::now();
@@ -154,7 +261,6 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
     let mut gimbals = CmgState::default();
     let mut sensors =
         SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).map_err(|e| anyhow::anyhow!("sensors: {e}"))?;
-    let mut fsw = BaselineController::new(&fsw_params::<f64>(cfg)).map_err(|e| anyhow::anyhow!("flight software parameters: {e}"))?;
     let base_hz = cfg.controller.fdi_rate_hz;
     let per_tick = scn.steps_per_fsw_tick();
     // Rows are written at base ticks: the output rate is capped at the monitor rate.
@@ -184,6 +290,9 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
     let mut metrics = Metrics::new(scn.duration_s, base_hz);
     let mut target = UnitQuaternion::identity();
     let mut rate_cmd = [0.0; 4];
+    // Strut actuator forces, held like the gimbal rates (the fault-aware monitor's dither).
+    let mut strut_cmd = [0.0; vip_model::consts::MAX_STRUTS];
+    let mut faults = crate::fault_metrics::FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz);
     let mut band_sq = 0.0;
     let mut band_n = 0u32;
     let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
@@ -202,9 +311,9 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
                 && target != q
             {
                 target = q;
-                fsw.set_target(target);
             }
-            let inputs = cmg_loads(&cluster, t, plant.state(), &gimbals);
+            let mut inputs = cmg_loads(&cluster, t, plant.state(), &gimbals);
+            inputs.strut_actuator_n = strut_cmd;
             let eval = match plant.evaluate(&inputs) {
                 Ok(e) => e,
                 Err(e) => {
@@ -213,10 +322,23 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
                 }
             };
             let m = sensors.sample(tick, t, plant.state(), &eval, &gimbals);
-            let cmd = fsw.step(&sensor_frame(m));
+            let cmd = match fsw.exchange(&sensor_frame(m), &target) {
+                Ok(c) => c,
+                Err(e) => {
+                    error = Some(format!("flight-software link: {e:#}"));
+                    break;
+                }
+            };
             rate_cmd = cmd.gimbal_rate_cmd_rad_s;
+            for (o, u) in strut_cmd.iter_mut().zip(cmd.strut_force_cmd_n.iter()).take(n_struts) {
+                *o = *u;
+            }
+            if let Some(tm) = fsw.telemetry() {
+                faults.telemetry(t, tm);
+            }
             let s = plant.state();
             let err_deg = (target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
+            faults.plant(t, &eval, &err_deg);
             let filtered = metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
             band_sq += filtered.rotor_band_torque_nm.powi(2);
             band_n += 1;
@@ -253,7 +375,7 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
                 _ => cluster.rotor_phasors(t),
             };
             let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &x.up.omega_rad_s);
-            (Inputs { force_up_n, torque_up_nm, ..Inputs::default() }, cluster.rate(g, &cmd))
+            (Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() }, cluster.rate(g, &cmd))
         });
         if let Err(e) = stepped {
             error = Some(e.to_string());
@@ -265,6 +387,7 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
         w.flush()?;
     }
     let figures = metrics.finish(reference_error);
+    let faults = faults.finish();
     let wall = started.elapsed().as_secs_f64();
     let sim_time = t_reached;
     let summary = Summary {
@@ -275,13 +398,15 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
         controller: scn.controller.name(),
         seed: scn.seed,
         failures: scn.failures.iter().map(|f| FailureRecord { strut: f.strut, kind: f.kind.name(), at: f.at_s }).collect(),
-        verdict: verdict(&figures, error.as_deref(), &scn.failures),
+        verdict: verdict(&figures, error.as_deref(), &scn.failures) + &lost_axes_note(&faults),
         figures,
         sim_time_s: sim_time,
         wall_time_s: wall,
         speed_x_real_time: sim_time / wall.max(1e-9),
         complete: error.is_none(),
         error,
+        faults,
+        realtime: fsw.realtime_summary(),
     };
     if let Some(dir) = out {
         let path = dir.join("summary.json");
@@ -291,6 +416,21 @@ pub fn run(scn: &Scenario, out: Option<&Path>, mut progress: impl FnMut(f64)) ->
         f.flush()?;
     }
     Ok(RunResult { summary })
+}
+
+/// What the verdict adds when the flight software reported lost axes.
+fn lost_axes_note(f: &crate::fault_metrics::FaultFigures) -> String {
+    if f.lost_axes.is_empty() {
+        return String::new();
+    }
+    let axes: Vec<String> =
+        f.lost_axes.iter().map(|l| format!("[{:.3}, {:.3}, {:.3}] (strut {})", l.axis[0], l.axis[1], l.axis[2], l.strut)).collect();
+    format!(
+        " Lost axis {}: its error reached {:.4} deg; the controllable axes hold {:.5} deg RMS over the last 20 %.",
+        axes.join(", "),
+        f.lost_axis_error_max_deg,
+        f.controllable_pointing_error_rms_deg
+    )
 }
 
 /// Loads on the up platform: CMG reaction torque plus rotor imbalance.
