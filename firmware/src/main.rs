@@ -1,16 +1,24 @@
-//! Example firmware for the Cortex-M4F (QEMU `mps2-an386`): the fault-aware flight
-//! software of `vip-fsw` in `f32`, built from the host-generated parameter table
-//! ([`params`]), stepped over a synthetic stream of base ticks ([`stream`]): a quiet
-//! platform at rest, and strut 1 fracturing halfway. It counts the commands in each
-//! mode, prints a short summary (integers only: no float formatting is linked) through
-//! semihosting, measures the stack high-water mark ([`stack`]) and exits with
-//! `EXIT_SUCCESS` if the fracture of strut 1, and only that, was confirmed.
+//! Firmware for the Cortex-M4F (QEMU `mps2-an386`): the fault-aware flight software of
+//! `vip-fsw` in `f32`, built from the host-generated parameter table ([`params`]),
+//! stepped over recorded streams of base ticks ([`stream`]: nominal, strut 1 fractured,
+//! strut 1 stuck, written by `fsw-sim record` from closed-loop runs of the host's `f64`
+//! flight software), checking every command against the host's.
 //!
-//! Build, run and measure: see `README.md`.
+//! Per tick it prints one line `i KIND INSTRUCTIONS` (`m` monitor only, `a` with the
+//! attitude step, `r` the tick whose step confirms a failure and reconfigures), per
+//! stream one `agree ...` line, then the stack high-water mark, and exits with
+//! `EXIT_SUCCESS` if every stream agreed with the host (`firmware/run` turns this into
+//! the figures and checks them against `budget.toml`). Integers only: no float
+//! formatting is linked (errors are printed as the bits of an `f64`).
+//!
+//! The controller is a local of [`run`], the frame that lives for the whole program,
+//! constructed straight into its place (no copy, no `static mut`, no `unsafe`); the
+//! stack figure includes it (`docs/embedding.md`, "Memory").
 #![no_std]
 #![no_main]
 #![deny(unsafe_code)]
 
+mod cycles;
 mod params;
 mod stack;
 mod stream;
@@ -22,19 +30,33 @@ use panic_halt as _;
 #[cfg(not(feature = "panic-halt"))]
 use panic_semihosting as _;
 use vip_fsw::events::Event;
-use vip_fsw::{ActuatorCommand, FaultAwareController, FaultKind, Mode};
+use vip_fsw::{ActuatorCommand, FaultAwareController, FaultKind, SensorFrame};
 
-/// Event-log capacity (drained every tick, so a few suffice; the host uses 64).
-const LOG: usize = 32;
-/// Base ticks in the run (1 kHz: 4 s).
-const TICKS: u64 = 4000;
-/// The tick at which strut 1 fractures.
-const FRACTURE_TICK: u64 = TICKS / 2;
-/// The strut that fractures, 0-based index (strut 1).
-const FRACTURED: usize = 0;
+use cycles::Clock;
 
-/// The summary line printer: `hprintln!`, or nothing with the `quiet` feature (the
-/// branch is then constant-false and the printing code is not linked).
+/// Event-log capacity (the firmware drains it every tick, so a few suffice).
+const LOG: usize = 8;
+
+/// The controller as the firmware runs it.
+type Fsw = FaultAwareController<f32, LOG>;
+
+/// The streams (NUL-terminated paths relative to the emulator's working directory,
+/// `firmware/`), written by `firmware/run`.
+const STREAMS: [(&str, &str); 3] = [
+    ("nominal", "target/streams/nominal.bin\0"),
+    ("fractured-strut-1", "target/streams/fractured-strut-1.bin\0"),
+    ("stuck-strut-1", "target/streams/stuck-strut-1.bin\0"),
+];
+
+/// Largest allowed difference of a gimbal-rate command from the host's, rad/s
+/// (`docs/embedding.md`, "Agreement with the host": 7e-7 of the 1.5 rad/s gimbal-rate
+/// limit, 20 times the largest difference measured).
+const GIMBAL_RATE_TOLERANCE_RAD_S: f64 = 1.0e-6;
+/// Largest allowed difference of a strut-force (dither) command from the host's, N
+/// (4e-6 of the 0.25 N dither amplitude).
+const STRUT_FORCE_TOLERANCE_N: f64 = 1.0e-6;
+
+/// The line printer: `hprintln!`, or nothing with the `quiet` feature.
 macro_rules! say {
     ($($t:tt)*) => {
         if cfg!(not(feature = "quiet")) {
@@ -47,58 +69,153 @@ macro_rules! say {
 fn main() -> ! {
     let painted = stack::paint();
     let ok = run();
-    let high_water = painted.high_water_bytes();
-    match high_water {
-        Some(b) => say!("stack high-water: {} bytes", b),
-        None => say!("stack high-water: more than {} bytes (painted region exhausted)", painted.capacity_bytes()),
+    match painted.high_water_bytes() {
+        Some(b) => say!("stack {}", b),
+        None => say!("stack-exhausted {}", painted.capacity_bytes()),
     }
+    say!("{}", if ok { "PASS" } else { "FAIL" });
     debug::exit(if ok { EXIT_SUCCESS } else { EXIT_FAILURE });
     #[allow(clippy::empty_loop)]
     loop {}
 }
 
-/// Steps the controller over the stream; true if exactly strut 1's fracture was confirmed
-/// after it happened, the controller ended degraded and every command was finite.
 #[inline(never)]
 fn run() -> bool {
+    let Some(cp) = cortex_m::Peripherals::take() else { return false };
+    let clock = Clock::start(cp.SYST);
+    say!("controller {} bytes", core::mem::size_of::<Fsw>());
+    // Calibration: two readings with nothing between.
+    let t0 = clock.now();
+    let t1 = clock.now();
+    say!("overhead {}", Clock::instructions(t0, t1));
+    say!("tolerance gimbal_bits {} strut_bits {}", GIMBAL_RATE_TOLERANCE_RAD_S.to_bits(), STRUT_FORCE_TOLERANCE_N.to_bits());
+    let mut ok = true;
+    for (name, path) in STREAMS {
+        // A fresh controller per stream, constructed straight into this local (the
+        // call's result place): no second copy of it on the stack (see `make`).
+        let mut fsw = make();
+        ok &= match &mut fsw {
+            Ok(fsw) => check(name, path, fsw, &clock),
+            Err(_) => {
+                say!("parameters refused");
+                false
+            }
+        };
+    }
+    ok
+}
+
+/// The controller from the parameter table. Out of line, so that the parameters and
+/// the constructor's temporaries live in this frame only, and the result is written
+/// into the caller's local directly.
+#[inline(never)]
+fn make() -> Result<Fsw, vip_fsw::FaultAwareError> {
     let p = params::params();
-    let Ok(mut fsw) = FaultAwareController::<f32, LOG>::new(&p) else {
-        say!("parameters refused");
-        return false;
+    Fsw::new(&p)
+}
+
+/// One base tick, kept out of line so that the SysTick readings bracket exactly the step.
+#[inline(never)]
+fn step(fsw: &mut Fsw, frame: &SensorFrame<f32>) -> ActuatorCommand<f32> {
+    fsw.step(frame)
+}
+
+/// Confirmed struts and the fractured ones among them, as bit masks.
+fn confirmed(fsw: &Fsw) -> (u8, u8) {
+    let (mut all, mut fractured) = (0u8, 0u8);
+    for (i, c) in fsw.telemetry().confirmed.iter().enumerate().take(8) {
+        if let Some(k) = c {
+            all |= 1 << i;
+            if *k == FaultKind::Fractured {
+                fractured |= 1 << i;
+            }
+        }
+    }
+    (all, fractured)
+}
+
+fn abs(x: f64) -> f64 {
+    if x < 0.0 { -x } else { x }
+}
+
+/// Steps a fresh controller over one stream; true if every tick agreed with the host.
+#[inline(never)]
+fn check(name: &str, path: &str, fsw: &mut Fsw, clock: &Clock) -> bool {
+    let mut s = match stream::Stream::open(path) {
+        Ok(s) => s,
+        Err(e) => {
+            say!("stream {} {}: {:?}", name, path.trim_end_matches('\0'), e);
+            return false;
+        }
     };
-    let mut stream = stream::Stream::new(&p, FRACTURED, FRACTURE_TICK);
-    let mut cmd = ActuatorCommand::<f32>::default();
-    // Commands per mode: standby, baseline, nominal, degraded.
-    let (mut standby, mut baseline, mut nominal, mut degraded) = (0u32, 0u32, 0u32, 0u32);
-    let mut not_finite = 0u32;
+    let mut rec = stream::Record::default();
     let mut events = [Event::<f32>::blank(); 4];
     let mut n_events = 0u32;
-    for _ in 0..TICKS {
-        let frame = stream.next(&cmd);
-        cmd = fsw.step(&frame);
-        match cmd.mode {
-            Mode::Standby => standby += 1,
-            Mode::Baseline => baseline += 1,
-            Mode::Nominal => nominal += 1,
-            Mode::Degraded => degraded += 1,
+    let (mut gimbal_err, mut strut_err) = (0.0f64, 0.0f64);
+    let (mut mode_differ, mut confirm_differ, mut not_finite, mut n) = (0u32, 0u32, 0u32, 0u32);
+    let (mut host_confirm, mut fw_confirm) = (None, None);
+    let n_struts = usize::from(s.n_struts);
+    while s.next(&mut rec) {
+        let before = confirmed(fsw).0;
+        let t0 = clock.now();
+        let cmd = step(fsw, &rec.frame);
+        let t1 = clock.now();
+        let (after, fractured) = confirmed(fsw);
+        // What a telemetry task does after the step (outside the measured window).
+        while fsw.drain_events(&mut events) > 0 {
+            n_events += 1;
+        }
+        let kind = if after != before {
+            "r"
+        } else if rec.frame.tick % 10 == 0 {
+            "a"
+        } else {
+            "m"
+        };
+        say!("i {} {}", kind, Clock::instructions(t0, t1));
+        let r = &rec.reference;
+        for (a, b) in cmd.gimbal_rate_cmd_rad_s.iter().zip(r.gimbal_rate_cmd_rad_s.iter()) {
+            gimbal_err = gimbal_err.max(abs(f64::from(*a) - *b));
+        }
+        for (a, b) in cmd.strut_force_cmd_n.iter().zip(r.strut_force_cmd_n.iter()).take(n_struts) {
+            strut_err = strut_err.max(abs(f64::from(*a) - f64::from(*b)));
+        }
+        if r.mode != Some(cmd.mode) {
+            mode_differ += 1;
+        }
+        if (after, fractured) != (r.confirmed, r.fractured) {
+            confirm_differ += 1;
+        }
+        if after != 0 && fw_confirm.is_none() {
+            fw_confirm = Some(rec.frame.tick);
+        }
+        if r.confirmed != 0 && host_confirm.is_none() {
+            host_confirm = Some(rec.frame.tick);
         }
         if !cmd.is_finite() {
             not_finite += 1;
         }
-        let n = fsw.drain_events(&mut events);
-        for e in events.iter().take(n) {
-            n_events += 1;
-            say!("event tick {} code {} strut {}", e.tick, e.code.code(), e.strut);
-        }
+        n += 1;
     }
-    let t = fsw.telemetry();
-    let confirmed_tick = t.confirmed_tick.first().copied().flatten().unwrap_or(0);
-    say!("ticks {} fracture at {} confirmed at {}", TICKS, FRACTURE_TICK, confirmed_tick);
-    say!("modes: standby {} baseline {} nominal {} degraded {}", standby, baseline, nominal, degraded);
-    say!("events {} non-finite commands {} controller {} bytes", n_events, not_finite, core::mem::size_of_val(&fsw));
-    let expected = |i: usize| if i == FRACTURED { Some(FaultKind::Fractured) } else { None };
-    let only_strut_1 = t.confirmed.iter().enumerate().all(|(i, c)| *c == expected(i));
-    let ok = only_strut_1 && confirmed_tick >= FRACTURE_TICK && cmd.mode == Mode::Degraded && not_finite == 0;
-    say!("{}", if ok { "PASS: fracture of strut 1 confirmed" } else { "FAIL" });
-    ok
+    let complete = n == s.count;
+    say!(
+        "agree {} ticks {} gimbal_err_bits {} strut_err_bits {} mode_differ {} confirm_differ {} host_confirm {} fw_confirm {} not_finite {} event_batches {}",
+        name,
+        n,
+        gimbal_err.to_bits(),
+        strut_err.to_bits(),
+        mode_differ,
+        confirm_differ,
+        host_confirm.map_or(-1, |t| t as i64),
+        fw_confirm.map_or(-1, |t| t as i64),
+        not_finite,
+        n_events
+    );
+    complete
+        && n > 0
+        && gimbal_err <= GIMBAL_RATE_TOLERANCE_RAD_S
+        && strut_err <= STRUT_FORCE_TOLERANCE_N
+        && mode_differ == 0
+        && confirm_differ == 0
+        && not_finite == 0
 }

@@ -1,106 +1,192 @@
-//! A synthetic sensor stream at the base rate: the platform at rest (attitude on
-//! target, no rates, every strut at its natural length) with white sensor noise at the
-//! configuration's levels, and from `fracture_tick` on a fracture of one strut: its load
-//! cell reads zero (plus noise) while its length drifts, as the mechanism the fracture
-//! leaves moves.
-//!
-//! A healthy strut at its natural length carries the force its actuator applies: the
-//! load cell reads `k (l - l0) + c l' - u = -u`, `u` the command of the previous tick
-//! (a zero-order hold). Gimbal angles integrate the commanded rates.
+//! The recorded stream of base ticks, read from the host through semihosting: per tick
+//! the sensor frame (`f32`) the host's `f64` flight software received in a closed-loop
+//! run and the command it returned, written by `fsw-sim record` (format in
+//! `fsw-sim/src/record.rs`). One record is read at a time into a buffer on the stack,
+//! so the stream's length costs neither flash nor RAM.
 
+// Semihosting calls are `unsafe` (a breakpoint instruction the debugger or QEMU answers,
+// reading the argument block we pass). Each call below passes a pointer to a live,
+// correctly sized buffer and its length, and nothing else aliases it during the call.
+#![allow(unsafe_code)]
+
+use cortex_m_semihosting::{nr, syscall};
 use vip_fsw::consts::{MAX_STRUTS, NUM_CMGS};
-use vip_fsw::{ActuatorCommand, FaultAwareParams, SensorFrame};
+use vip_fsw::{Mode, SensorFrame};
 
-/// Length drift of the fractured strut, m/s.
-pub const FRACTURE_DRIFT_M_S: f32 = 5.0e-4;
+const MAGIC: [u8; 4] = *b"VIPS";
+const VERSION: u16 = 1;
+const HEADER_BYTES: usize = 16;
+const FRAME_BYTES: usize = 148;
+const REFERENCE_BYTES: usize = 68;
+const RECORD_BYTES: usize = FRAME_BYTES + REFERENCE_BYTES;
 
-/// Deterministic uniform noise (xorshift32).
-struct Noise(u32);
+/// What the host's `f64` flight software answered to a frame.
+#[derive(Clone, Copy)]
+pub struct Reference {
+    /// Gimbal-rate command, rad/s.
+    pub gimbal_rate_cmd_rad_s: [f64; NUM_CMGS],
+    /// Strut actuator force command, N.
+    pub strut_force_cmd_n: [f32; MAX_STRUTS],
+    /// The command's mode.
+    pub mode: Option<Mode>,
+    /// Struts confirmed failed after the step (bit i: strut i + 1).
+    pub confirmed: u8,
+    /// Of those, the fractured ones.
+    pub fractured: u8,
+}
 
-impl Noise {
-    /// Uniform on `[-sqrt(3), sqrt(3)) * sigma`: zero mean, standard deviation `sigma`.
-    fn next(&mut self, sigma: f32) -> f32 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        self.0 = x;
-        let u = (x >> 8) as f32 / (1u32 << 24) as f32; // [0, 1)
-        (2.0 * u - 1.0) * 1.732_050_8 * sigma
+/// One record: the frame and the host's answer.
+#[derive(Clone, Copy)]
+pub struct Record {
+    /// The frame.
+    pub frame: SensorFrame<f32>,
+    /// The host's answer.
+    pub reference: Reference,
+}
+
+impl Default for Record {
+    fn default() -> Self {
+        Self {
+            frame: SensorFrame::default(),
+            reference: Reference {
+                gimbal_rate_cmd_rad_s: [0.0; NUM_CMGS],
+                strut_force_cmd_n: [0.0; MAX_STRUTS],
+                mode: None,
+                confirmed: 0,
+                fractured: 0,
+            },
+        }
     }
 }
 
-/// The stream's state.
+/// Why a stream was refused.
+#[derive(Clone, Copy, Debug)]
+pub enum StreamError {
+    /// The host could not open the file.
+    Open,
+    /// Short header, wrong magic, version or record sizes.
+    Header,
+}
+
+/// An open stream file.
 pub struct Stream {
-    n_struts: u8,
-    base_dt_s: f32,
-    star_every: u64,
-    natural_length_m: [f32; MAX_STRUTS],
-    length_noise_m: f32,
-    force_noise_n: f32,
-    fractured: usize,
-    fracture_tick: u64,
-    gimbal_angle_rad: [f32; NUM_CMGS],
-    noise: Noise,
-    tick: u64,
+    fd: usize,
+    remaining: u32,
+    /// Records in the file.
+    pub count: u32,
+    /// Struts of the platform.
+    pub n_struts: u8,
+}
+
+fn read(fd: usize, buf: &mut [u8]) -> bool {
+    // SAFETY: `buf` is a live, exclusively borrowed buffer of `buf.len()` bytes (module note).
+    let not_read = unsafe { syscall!(READ, fd, buf.as_mut_ptr(), buf.len()) };
+    not_read == 0
+}
+
+/// Little-endian reader over a record.
+struct Cursor<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn bytes<const N: usize>(&mut self) -> [u8; N] {
+        let mut out = [0u8; N];
+        if let Some(s) = self.b.get(self.at..self.at + N) {
+            out.copy_from_slice(s);
+        }
+        self.at += N;
+        out
+    }
+    fn u8(&mut self) -> u8 {
+        self.bytes::<1>()[0]
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_le_bytes(self.bytes())
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.bytes())
+    }
+    fn f32(&mut self) -> f32 {
+        f32::from_le_bytes(self.bytes())
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_le_bytes(self.bytes())
+    }
+    fn f32s<const N: usize>(&mut self) -> [f32; N] {
+        core::array::from_fn(|_| self.f32())
+    }
 }
 
 impl Stream {
-    /// A stream for `p`, strut index `fractured` (0-based) breaking at `fracture_tick`.
-    pub fn new(p: &FaultAwareParams<f32>, fractured: usize, fracture_tick: u64) -> Self {
-        let mut natural_length_m = [0.0; MAX_STRUTS];
-        for (l, s) in natural_length_m.iter_mut().zip(p.fdi.struts.iter()) {
-            *l = s.natural_length_m;
+    /// Opens `path` (NUL-terminated, relative to the emulator's working directory) and
+    /// checks its header.
+    pub fn open(path: &str) -> Result<Self, StreamError> {
+        let name = path.strip_suffix('\0').ok_or(StreamError::Open)?;
+        // SAFETY: `path` is a live NUL-terminated string; the host reads `name.len()` bytes.
+        let fd = unsafe { syscall!(OPEN, path.as_ptr(), nr::open::R_BINARY, name.len()) };
+        if fd == usize::MAX {
+            return Err(StreamError::Open);
         }
-        let ratio = p.base.base_rate_hz / p.base.star_tracker_rate_hz;
-        Self {
-            n_struts: p.fdi.n_struts,
-            base_dt_s: 1.0 / p.base.base_rate_hz,
-            star_every: if ratio >= 1.0 { ratio as u64 } else { 1 },
-            natural_length_m,
-            length_noise_m: p.fdi.length_noise_m,
-            force_noise_n: p.fdi.force_noise_n,
-            fractured,
-            fracture_tick,
-            gimbal_angle_rad: [0.0; NUM_CMGS],
-            noise: Noise(0x2545_F491),
-            tick: 0,
+        let mut h = [0u8; HEADER_BYTES];
+        if !read(fd, &mut h) {
+            return Err(StreamError::Header);
         }
+        let mut c = Cursor { b: &h, at: 0 };
+        let magic = c.bytes::<4>();
+        let version = c.u16();
+        let n_struts = c.u8();
+        let _ = c.u8();
+        let count = c.u32();
+        let (fb, rb) = (c.u16(), c.u16());
+        if magic != MAGIC || version != VERSION || usize::from(fb) != FRAME_BYTES || usize::from(rb) != REFERENCE_BYTES {
+            return Err(StreamError::Header);
+        }
+        Ok(Self { fd, remaining: count, count, n_struts })
     }
 
-    /// The next frame, given the command of the previous tick (acting now).
-    pub fn next(&mut self, last: &ActuatorCommand<f32>) -> SensorFrame<f32> {
-        self.tick += 1;
-        let dt = self.base_dt_s;
-        for (a, r) in self.gimbal_angle_rad.iter_mut().zip(last.gimbal_rate_cmd_rad_s.iter()) {
-            *a += r * dt;
+    /// Reads the next record into `rec`; false at the end (or on a short read).
+    pub fn next(&mut self, rec: &mut Record) -> bool {
+        if self.remaining == 0 {
+            return false;
         }
-        let mut f = SensorFrame::<f32> {
-            tick: self.tick,
-            time_s: self.tick as f32 * dt,
-            star_fresh: self.tick.is_multiple_of(self.star_every),
-            bus_gyro_fresh: true,
-            up_gyro_fresh: true,
-            n_struts: self.n_struts,
-            struts_fresh: true,
-            gimbal_angle_rad: self.gimbal_angle_rad,
-            gimbal_rate_rad_s: last.gimbal_rate_cmd_rad_s,
-            ..SensorFrame::default()
-        };
-        let n = usize::from(self.n_struts);
-        let broken = self.tick >= self.fracture_tick;
-        let since_s = self.tick.saturating_sub(self.fracture_tick) as f32 * dt;
-        let struts = f
-            .strut_length_m
-            .iter_mut()
-            .zip(f.strut_force_n.iter_mut())
-            .zip(self.natural_length_m.iter())
-            .zip(last.strut_force_cmd_n.iter());
-        for (i, (((l, force), l0), u)) in struts.enumerate().take(n) {
-            let (length, load) = if broken && i == self.fractured { (l0 + FRACTURE_DRIFT_M_S * since_s, 0.0) } else { (*l0, -u) };
-            *l = length + self.noise.next(self.length_noise_m);
-            *force = load + self.noise.next(self.force_noise_n);
+        let mut b = [0u8; RECORD_BYTES];
+        if !read(self.fd, &mut b) {
+            return false;
         }
-        f
+        self.remaining -= 1;
+        let mut c = Cursor { b: &b, at: 0 };
+        let f = &mut rec.frame;
+        f.tick = u64::from(c.u32());
+        f.time_s = c.f32();
+        let flags = c.u8();
+        f.star_fresh = flags & 1 != 0;
+        f.bus_gyro_fresh = flags & 2 != 0;
+        f.up_gyro_fresh = flags & 4 != 0;
+        f.struts_fresh = flags & 8 != 0;
+        f.n_struts = c.u8();
+        let _ = c.u16();
+        f.star_q_inertial_from_bus = c.f32s();
+        f.omega_bus_rad_s = c.f32s();
+        f.omega_up_rad_s = c.f32s();
+        f.strut_length_m = c.f32s();
+        f.strut_force_n = c.f32s();
+        f.gimbal_angle_rad = c.f32s();
+        f.gimbal_rate_rad_s = c.f32s();
+        let r = &mut rec.reference;
+        r.gimbal_rate_cmd_rad_s = core::array::from_fn(|_| c.f64());
+        r.strut_force_cmd_n = c.f32s();
+        r.mode = Mode::from_code(c.u8());
+        r.confirmed = c.u8();
+        r.fractured = c.u8();
+        true
+    }
+}
+
+impl Drop for Stream {
+    fn drop(&mut self) {
+        // SAFETY: closes the handle `open` returned; no buffer is passed.
+        let _ = unsafe { syscall!(CLOSE, self.fd) };
     }
 }

@@ -13,6 +13,7 @@
 //!   sil          software in the loop: plant and flight-software node over iceoryx2
 //!   metrics      figures of merit (filters, windows, stability)
 //!   param_table  the fault-aware parameters as Rust source for the firmware
+//!   record       recorded sensor frames and f64 commands for the firmware's check
 //!   report, plots  plots, report.md, compare
 //! ```
 
@@ -28,6 +29,7 @@ pub mod fsw_params;
 pub mod metrics;
 pub mod param_table;
 pub mod plots;
+pub mod record;
 pub mod report;
 pub mod scenario;
 pub mod sil;

@@ -155,6 +155,18 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Runs a fault-aware scenario and records, per base tick, the sensor frame (f32)
+    /// and the f64 controller's command: the stream the firmware checks itself against.
+    Record {
+        /// Scenario file (fault-aware controller, no slew).
+        scenario: PathBuf,
+        /// Base ticks to record from t = 0 (default: the whole run).
+        #[arg(long)]
+        ticks: Option<u64>,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -186,6 +198,7 @@ fn main() -> ExitCode {
         Command::Node(a) => fsw_sim::sil::node_command(&a),
         Command::SilBench(a) => fsw_sim::sil::bench::bench_command(&a),
         Command::ParamTable { config, dither, out } => fsw_sim::commands::param_table(&config, dither, out.as_deref()),
+        Command::Record { scenario, ticks, out } => fsw_sim::record::record(&scenario, ticks, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

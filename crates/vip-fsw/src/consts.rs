@@ -61,6 +61,10 @@ pub const FDI_MAX_WINDOW: usize = 32;
 /// cut the rate noise of a plain difference by `sqrt(2) / sqrt(1 / 10) = 4.5` at a
 /// delay of two ticks (see [`fdi`](crate::fdi)).
 pub const FDI_RATE_FIT_LEN: usize = 5;
+
+/// Dither periods up to this many ticks are tabulated by the strut monitor (one row of
+/// strut commands per tick of the period) instead of evaluating sines every tick.
+pub const DITHER_TABLE_TICKS: usize = 4;
 /// Suggested tail exponent `x` of the FDI thresholds: each test's false-alarm
 /// probability under Gaussian noise is bounded by `exp(-x)` (`exp(-30) = 9.4e-14`, so
 /// 8 struts tested at 1 kHz for an hour expect 3e-6 false alarms).

@@ -298,9 +298,12 @@ impl<T: RealField + Copy> BaselineController<T> {
             inc(&mut self.telemetry.invalid_gimbal_angles);
             return cmd;
         }
-        let h = self.cluster.momentum_nms(&angles);
+        // The spin axes once for the momentum and the steering (the trigonometry is the
+        // costliest part of the law on a single-precision FPU).
+        let spin = self.cluster.spin_axes(&angles);
+        let h = self.cluster.momentum_from_spin_axes(&spin);
         let hdot_cmd = -torque - omega_up.cross(&h);
-        match self.cluster.steer(&angles, &hdot_cmd) {
+        match self.cluster.steer_from_spin_axes(&spin, &hdot_cmd) {
             Ok(out) => {
                 if out.rate_scale < T::one() {
                     inc(&mut self.telemetry.rate_limited);

@@ -124,14 +124,16 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// valid star-tracker sample, then [`Mode::Nominal`].
     pub fn new(params: &FaultAwareParams<T>) -> Result<Self, FaultAwareError> {
         let base = BaselineController::new(&params.base).map_err(FaultAwareError::Params)?;
-        let fdi = StrutFdi::new(&params.fdi).map_err(FaultAwareError::Fdi)?;
+        params.fdi.validate().map_err(FaultAwareError::Fdi)?;
         params.table.validate().map_err(FaultAwareError::Table)?;
         if params.table.n_struts != params.fdi.n_struts {
             return Err(FaultAwareError::StrutCount);
         }
+        // Everything is checked: the monitor is built in the result (no fallible
+        // temporary of its size on the stack, which matters on a 16 KiB target).
         Ok(Self {
             base,
-            fdi,
+            fdi: StrutFdi::new_validated(&params.fdi),
             table: params.table,
             dither: params.dither,
             log: EventLog::new(),

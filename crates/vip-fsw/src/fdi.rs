@@ -92,7 +92,8 @@ use core::fmt;
 use nalgebra::RealField;
 
 use crate::consts::{
-    FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, FDI_SUGGESTED_CORRELATION_INFLATION, FDI_SUGGESTED_TAIL_EXPONENT, MAX_STRUTS, MIN_STRUTS,
+    DITHER_TABLE_TICKS, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, FDI_SUGGESTED_CORRELATION_INFLATION, FDI_SUGGESTED_TAIL_EXPONENT, MAX_STRUTS,
+    MIN_STRUTS,
 };
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::frame::SensorFrame;
@@ -676,6 +677,9 @@ pub struct StrutFdi<T> {
     sigma_r: [T; MAX_STRUTS],
     sigma_l: [T; MAX_STRUTS],
     monitors: [Monitor<T>; MAX_STRUTS],
+    /// The dither commands of one period, `tick mod P` by row, when `P` is at most
+    /// [`DITHER_TABLE_TICKS`] (else `None`: computed every tick).
+    dither_table: Option<[[T; MAX_STRUTS]; DITHER_TABLE_TICKS]>,
     last_tick: Option<u64>,
     /// Tick of the last fresh strut sample (or of the first frame).
     last_fresh_tick: Option<u64>,
@@ -699,15 +703,23 @@ impl<T: RealField + Copy> StrutFdi<T> {
     /// An FDI for validated `params`, every strut healthy.
     pub fn new(params: &FdiParams<T>) -> Result<Self, FdiParamError> {
         params.validate()?;
-        Ok(Self {
+        Ok(Self::new_validated(params))
+    }
+
+    /// [`StrutFdi::new`] for parameters already validated.
+    pub(crate) fn new_validated(params: &FdiParams<T>) -> Self {
+        Self {
             params: *params,
             sigma_r: core::array::from_fn(|i| params.residual_sigma_n(i)),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
             monitors: [Monitor::new(); MAX_STRUTS],
+            dither_table: usize::try_from(params.dither.period_ticks)
+                .is_ok_and(|p| p <= DITHER_TABLE_TICKS)
+                .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
             last_tick: None,
             last_fresh_tick: None,
             telemetry: FdiTelemetry::default(),
-        })
+        }
     }
 
     /// The parameters.
@@ -717,7 +729,17 @@ impl<T: RealField + Copy> StrutFdi<T> {
 
     /// The dither command of `tick` (see [`FdiParams::dither_command`]).
     pub fn dither_command(&self, tick: u64) -> [T; MAX_STRUTS] {
-        self.params.dither_command(tick)
+        // The same values as `FdiParams::dither_command` (which depends on `tick mod P`
+        // only), looked up: its sines are a few thousand instructions per strut on an
+        // FPU without double precision.
+        let row = self.dither_table.as_ref().and_then(|t| {
+            let k = tick.checked_rem(u64::from(self.params.dither.period_ticks))?;
+            t.get(usize::try_from(k).ok()?)
+        });
+        match row {
+            Some(r) => *r,
+            None => self.params.dither_command(tick),
+        }
     }
 
     /// Frame-level counters.

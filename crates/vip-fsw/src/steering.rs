@@ -133,19 +133,31 @@ impl<T: RealField + Copy> CmgCluster<T> {
     pub fn spin_axes(&self, angles_rad: &[T; NUM_CMGS]) -> [Vector3<T>; NUM_CMGS] {
         let mut s = [Vector3::zeros(); NUM_CMGS];
         for (((out, s0), gxs0), d) in s.iter_mut().zip(self.s0.iter()).zip(self.gxs0.iter()).zip(angles_rad.iter()) {
-            *out = s0 * d.cos() + gxs0 * d.sin();
+            // One call for both: on an FPU without double precision, `sinf`/`cosf`
+            // evaluate their kernels in soft-float `f64`, a thousand instructions each.
+            let (sin, cos) = d.sin_cos();
+            *out = s0 * cos + gxs0 * sin;
         }
         s
     }
 
+    /// Cluster momentum from the spin axes [`CmgCluster::spin_axes`] returned, N m s.
+    pub fn momentum_from_spin_axes(&self, spin_axes: &[Vector3<T>; NUM_CMGS]) -> Vector3<T> {
+        spin_axes.iter().fold(Vector3::zeros(), |acc, s| acc + s) * self.h0
+    }
+
     /// Cluster momentum `h = h0 sum s_j`, up frame, N m s.
     pub fn momentum_nms(&self, angles_rad: &[T; NUM_CMGS]) -> Vector3<T> {
-        self.spin_axes(angles_rad).iter().fold(Vector3::zeros(), |acc, s| acc + s) * self.h0
+        self.momentum_from_spin_axes(&self.spin_axes(angles_rad))
     }
 
     /// The torque-axis matrix `A = [g_j x s_j(delta_j)]` (3x4, columns per CMG).
     pub fn torque_matrix(&self, angles_rad: &[T; NUM_CMGS]) -> Matrix3x4<T> {
-        let s = self.spin_axes(angles_rad);
+        self.torque_matrix_from_spin_axes(&self.spin_axes(angles_rad))
+    }
+
+    /// [`CmgCluster::torque_matrix`] from the spin axes.
+    fn torque_matrix_from_spin_axes(&self, s: &[Vector3<T>; NUM_CMGS]) -> Matrix3x4<T> {
         let mut a = Matrix3x4::zeros();
         for ((mut col, g), s) in a.column_iter_mut().zip(self.g.iter()).zip(s.iter()) {
             col.copy_from(&g.cross(s));
@@ -156,10 +168,24 @@ impl<T: RealField + Copy> CmgCluster<T> {
     /// Gimbal rates for the momentum-rate command `h'_cmd` (up frame, N m), by the
     /// singularity-robust inverse, then uniformly scaled into the rate limit.
     pub fn steer(&self, angles_rad: &[T; NUM_CMGS], hdot_cmd_up_nm: &Vector3<T>) -> Result<SteeringOutput<T>, SteeringError> {
-        if !angles_rad.iter().chain(hdot_cmd_up_nm.iter()).all(|x| x.is_finite()) {
+        if !angles_rad.iter().all(|x| x.is_finite()) {
             return Err(SteeringError::NonFiniteInput);
         }
-        let a = self.torque_matrix(angles_rad);
+        self.steer_from_spin_axes(&self.spin_axes(angles_rad), hdot_cmd_up_nm)
+    }
+
+    /// [`CmgCluster::steer`] from the spin axes of the gimbal angles
+    /// ([`CmgCluster::spin_axes`] of finite angles), so that a caller that also needs
+    /// the momentum evaluates the trigonometry once.
+    pub fn steer_from_spin_axes(
+        &self,
+        spin_axes: &[Vector3<T>; NUM_CMGS],
+        hdot_cmd_up_nm: &Vector3<T>,
+    ) -> Result<SteeringOutput<T>, SteeringError> {
+        if !spin_axes.iter().flat_map(|s| s.iter()).chain(hdot_cmd_up_nm.iter()).all(|x| x.is_finite()) {
+            return Err(SteeringError::NonFiniteInput);
+        }
+        let a = self.torque_matrix_from_spin_axes(spin_axes);
         let aat: Matrix3<T> = a * a.transpose();
         let det = aat.determinant();
         let lambda = self.lambda0 * (-self.mu * det).exp();

@@ -1,0 +1,215 @@
+//! `fsw-sim record`: a scenario's closed loop with the fault-aware flight software in
+//! `f64`, recording per base tick the sensor frame it received and the command it
+//! returned, as a compact binary stream for the Cortex-M4F firmware (`firmware/`), which
+//! steps its `f32` controller over the same frames and checks its commands against these.
+//!
+//! Every frame is rounded to `f32` before the host's controller sees it (converted back
+//! to `f64` exactly), so the host and the firmware step on bit-identical inputs and the
+//! difference of their commands is the arithmetic alone (`f64` against `f32`).
+//!
+//! Format (little endian), a header then `count` records of [`RECORD_BYTES`]:
+//!
+//! ```text
+//! header (16 bytes): magic "VIPS", version u16 (1), n_struts u8, 0 u8,
+//!                    count u32, frame_bytes u16 (148), reference_bytes u16 (68)
+//! frame (148 bytes): tick u32, time_s f32, fresh flags u8 (bit 0 star tracker,
+//!                    1 bus gyro, 2 up gyro, 3 struts), n_struts u8, 0 u16,
+//!                    then f32: star q [4] (w, x, y, z), bus rate [3], up rate [3],
+//!                    strut length [8], strut force [8], gimbal angle [4], gimbal rate [4]
+//! reference (68 bytes): gimbal-rate command f64 [4], strut-force command f32 [8],
+//!                    mode u8, confirmed-struts mask u8 (bit i: strut i + 1, after this
+//!                    tick's step), fractured mask u8 (of the confirmed), 0 u8
+//! ```
+
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use nalgebra::UnitQuaternion;
+use vip_fsw::{ActuatorCommand, FaultKind, SensorFrame};
+use vip_msgs::TelemetryMsg;
+
+use crate::fault_aware::HostFaultAware;
+use crate::scenario::{ControllerKind, Scenario};
+use crate::sim::{Controller, FswLink};
+
+/// The stream's magic bytes.
+pub const MAGIC: [u8; 4] = *b"VIPS";
+/// The format version.
+pub const VERSION: u16 = 1;
+/// Header bytes.
+pub const HEADER_BYTES: usize = 16;
+/// Bytes of one recorded frame.
+pub const FRAME_BYTES: usize = 148;
+/// Bytes of one reference command.
+pub const REFERENCE_BYTES: usize = 68;
+/// Bytes of one record (frame and reference).
+pub const RECORD_BYTES: usize = FRAME_BYTES + REFERENCE_BYTES;
+
+/// The frame as the firmware reads it: every float rounded to `f32`, the tick to `u32`.
+pub fn round_frame(f: &SensorFrame<f64>) -> SensorFrame<f64> {
+    let r = |x: f64| f64::from(x as f32);
+    SensorFrame {
+        tick: f.tick & u64::from(u32::MAX),
+        time_s: r(f.time_s),
+        star_q_inertial_from_bus: f.star_q_inertial_from_bus.map(r),
+        omega_bus_rad_s: f.omega_bus_rad_s.map(r),
+        omega_up_rad_s: f.omega_up_rad_s.map(r),
+        strut_length_m: f.strut_length_m.map(r),
+        strut_force_n: f.strut_force_n.map(r),
+        gimbal_angle_rad: f.gimbal_angle_rad.map(r),
+        gimbal_rate_rad_s: f.gimbal_rate_rad_s.map(r),
+        ..*f
+    }
+}
+
+fn push_f32s(out: &mut Vec<u8>, xs: &[f64]) {
+    for x in xs {
+        out.extend_from_slice(&(*x as f32).to_le_bytes());
+    }
+}
+
+/// Appends one record: the (rounded) frame, the command and the confirmations after it.
+pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorCommand<f64>, confirmed: &[Option<FaultKind>]) {
+    let start = out.len();
+    out.extend_from_slice(&((f.tick & u64::from(u32::MAX)) as u32).to_le_bytes());
+    out.extend_from_slice(&(f.time_s as f32).to_le_bytes());
+    let flags = u8::from(f.star_fresh) | u8::from(f.bus_gyro_fresh) << 1 | u8::from(f.up_gyro_fresh) << 2 | u8::from(f.struts_fresh) << 3;
+    out.extend_from_slice(&[flags, f.n_struts, 0, 0]);
+    push_f32s(out, &f.star_q_inertial_from_bus);
+    push_f32s(out, &f.omega_bus_rad_s);
+    push_f32s(out, &f.omega_up_rad_s);
+    push_f32s(out, &f.strut_length_m);
+    push_f32s(out, &f.strut_force_n);
+    push_f32s(out, &f.gimbal_angle_rad);
+    push_f32s(out, &f.gimbal_rate_rad_s);
+    for x in cmd.gimbal_rate_cmd_rad_s {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    push_f32s(out, &cmd.strut_force_cmd_n);
+    let (mut mask, mut fractured) = (0u8, 0u8);
+    for (i, c) in confirmed.iter().enumerate().take(8) {
+        if let Some(kind) = c {
+            mask |= 1 << i;
+            if *kind == FaultKind::Fractured {
+                fractured |= 1 << i;
+            }
+        }
+    }
+    out.extend_from_slice(&[cmd.mode as u8, mask, fractured, 0]);
+    debug_assert_eq!(out.len() - start, RECORD_BYTES);
+}
+
+/// The host's fault-aware controller behind the plant's link, recording what passes.
+pub struct Recorder {
+    fsw: HostFaultAware,
+    target: UnitQuaternion<f64>,
+    telemetry: TelemetryMsg,
+    limit: u64,
+    count: u32,
+    records: Vec<u8>,
+}
+
+impl Recorder {
+    /// A recorder of the first `limit` ticks of `scn` (fault-aware controller only).
+    pub fn new(scn: &Scenario, limit: u64) -> anyhow::Result<Self> {
+        if scn.controller != ControllerKind::FaultAware {
+            anyhow::bail!("{}: `record` needs controller = \"fault-aware\" (the firmware runs the fault-aware controller)", scn.name);
+        }
+        Ok(Self {
+            fsw: HostFaultAware::new(&scn.config, &scn.fault_aware)?,
+            target: UnitQuaternion::identity(),
+            telemetry: TelemetryMsg::default(),
+            limit,
+            count: 0,
+            records: Vec::new(),
+        })
+    }
+
+    /// The stream: header and records.
+    pub fn bytes(&self, n_struts: u8) -> Vec<u8> {
+        let mut out = Vec::with_capacity(HEADER_BYTES + self.records.len());
+        out.extend_from_slice(&MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&[n_struts, 0]);
+        out.extend_from_slice(&self.count.to_le_bytes());
+        out.extend_from_slice(&(FRAME_BYTES as u16).to_le_bytes());
+        out.extend_from_slice(&(REFERENCE_BYTES as u16).to_le_bytes());
+        out.extend_from_slice(&self.records);
+        out
+    }
+
+    /// Records so far.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+}
+
+impl FswLink for Recorder {
+    fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
+        if *target != self.target {
+            anyhow::bail!("record: the firmware's stream has no target changes (a slew); use a scenario without [slew]");
+        }
+        let rounded = round_frame(frame);
+        let cmd = self.fsw.step(&rounded);
+        self.telemetry = TelemetryMsg { tick: frame.tick, mode: cmd.mode as u8, ..Default::default() };
+        let confirmed = self.fsw.inner().telemetry().confirmed;
+        self.fsw.telemetry(&mut self.telemetry);
+        if frame.tick < self.limit {
+            encode_record(&mut self.records, &rounded, &cmd, &confirmed);
+            self.count += 1;
+        }
+        Ok(cmd)
+    }
+
+    fn telemetry(&self) -> Option<&TelemetryMsg> {
+        Some(&self.telemetry)
+    }
+}
+
+/// `fsw-sim record`: runs `scenario`, writes the first `ticks` base ticks (all if
+/// `None`) to `out`.
+pub fn record(scenario: &Path, ticks: Option<u64>, out: &Path) -> anyhow::Result<()> {
+    let scn = crate::scenario::load_scenario(scenario)?;
+    let mut rec = Recorder::new(&scn, ticks.unwrap_or(u64::MAX))?;
+    let result = crate::sim::run_with(&scn, None, &mut rec, |_| {})?;
+    if let Some(e) = &result.summary.error {
+        anyhow::bail!("{}: the run stopped early: {e}", scn.name);
+    }
+    let n_struts = u8::try_from(scn.config.n_struts()).context("strut count")?;
+    let bytes = rec.bytes(n_struts);
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
+    let mut o = std::io::stdout().lock();
+    writeln!(o, "{}: {} ticks, {} bytes in {}", scn.name, rec.count(), bytes.len(), out.display())?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_has_the_documented_size_and_layout() {
+        let mut f = SensorFrame::<f64> { tick: 7, time_s: 0.007, n_struts: 6, star_fresh: true, struts_fresh: true, ..Default::default() };
+        f.strut_force_n[0] = 1.0 / 3.0;
+        let mut cmd = ActuatorCommand::<f64>::default();
+        cmd.gimbal_rate_cmd_rad_s[1] = 0.1;
+        let mut confirmed = [None; 8];
+        confirmed[0] = Some(FaultKind::Fractured);
+        let mut out = Vec::new();
+        encode_record(&mut out, &round_frame(&f), &cmd, &confirmed);
+        assert_eq!(out.len(), RECORD_BYTES);
+        assert_eq!(u32::from_le_bytes([out[0], out[1], out[2], out[3]]), 7);
+        assert_eq!(out[8], 0b1001, "star tracker and struts fresh");
+        assert_eq!(out[9], 6);
+        // The first strut force: after q (4), rates (3 + 3) and lengths (8) f32s.
+        let o = 12 + 4 * (4 + 3 + 3 + 8);
+        assert_eq!(f32::from_le_bytes([out[o], out[o + 1], out[o + 2], out[o + 3]]), 1.0f32 / 3.0);
+        let g = FRAME_BYTES + 8;
+        assert_eq!(f64::from_le_bytes(out[g..g + 8].try_into().unwrap()), 0.1);
+        assert_eq!(&out[RECORD_BYTES - 4..], &[0, 1, 1, 0], "mode standby, strut 1 confirmed and fractured");
+    }
+}
