@@ -107,11 +107,9 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
             // Struts at rest at their natural length carrying the dither's reaction
             // (healthy: f = k x - u with x = 0, so f = -u), strut 1 fractured from 3000.
             let u = p.fdi.dither_command(i.saturating_sub(1));
-            for j in 0..6 {
-                let stretch = if j == 0 && i >= 3000 { 1e-4 * ((i as f64) * 1e-2).sin() } else { 0.0 };
-                f.strut_length_m[j] = c(l0[j] + stretch);
-                f.strut_force_n[j] = if j == 0 && i >= 3000 { T::zero() } else { c::<T>(k * stretch) - u[j] };
-            }
+            let broken = i >= 3000;
+            let stretch = |j: usize| if j == 0 && broken { 1e-4 * ((i as f64) * 1e-2).sin() } else { 0.0 };
+            vip_tests::fill_struts(&mut f, &l0, k, &u, stretch, broken.then_some(0));
             f
         })
         .collect();

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{RealField, UnitQuaternion, Vector3};
 use vip_model::{PlantState, VipConfig};
 
 /// The workspace root.
@@ -48,4 +48,24 @@ pub fn disturbed(reference: &PlantState) -> PlantState {
     s.up.position_m += diag * 1e-3;
     s.up.attitude = (s.up.unit_attitude() * UnitQuaternion::from_scaled_axis(diag * 1e-3)).into_inner();
     s
+}
+
+/// Fills the strut samples of `frame` for struts stretched by `stretch(j)` m from their
+/// natural lengths `l0`, stiffness `k` (N/m), each carrying what the force law gives with
+/// its actuator force `u[j]` acting (tension positive, `k x - u`; the damper left out),
+/// except strut index `fractured`, whose load cell reads zero (a fracture).
+pub fn fill_struts<T: RealField + Copy>(
+    frame: &mut vip_fsw::SensorFrame<T>,
+    l0: &[f64],
+    k: f64,
+    u: &[T],
+    stretch: impl Fn(usize) -> f64,
+    fractured: Option<usize>,
+) {
+    let c = |x: f64| nalgebra::convert::<f64, T>(x);
+    for (j, (l0, u)) in l0.iter().zip(u).enumerate() {
+        let x = stretch(j);
+        frame.strut_length_m[j] = c(l0 + x);
+        frame.strut_force_n[j] = if fractured == Some(j) { T::zero() } else { c(k * x) - *u };
+    }
 }

@@ -29,6 +29,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
         let ts = Timeseries::read_csv(&out.join("timeseries.csv")).unwrap();
         let mut reached = false;
         let mut near = false;
+        let mut failed_end_mm = None;
         for (i, s) in cfg.struts.iter().enumerate() {
             let l = ts.require(&format!("strut{}_length_m", s.id)).unwrap();
             let l0 = cfg.natural_length_m(s);
@@ -36,11 +37,14 @@ fn val_margins_verdicts_match_nonlinear_runs() {
             let stroke = cfg.struts[i].params.stroke_limit_m;
             reached |= peak >= 0.99 * stroke && set.iter().any(|f| f.strut == s.id && f.kind == FailureKind::Fractured);
             near |= peak >= 0.9 * stroke;
+            if set.iter().any(|f| f.strut == s.id) {
+                failed_end_mm = l.last().map(|x| 1e3 * (x - l0));
+            }
         }
         let label = if set.is_empty() { "nominal".to_string() } else { set[0].to_string() };
         println!(
-            "{label:>12}: margins {} ({}), nonlinear {} (settling {:?} s), stroke reached {reached}",
-            verdict.stable, verdict.regime, summary.figures.stable, summary.figures.settling_time_s
+            "{label:>12}: margins {} ({}), nonlinear {} (settling {:?} s), stroke reached {reached}, failed strut ends at {:?} mm",
+            verdict.stable, verdict.regime, summary.figures.stable, summary.figures.settling_time_s, failed_end_mm
         );
         let regime_ok = match verdict.regime {
             "end-stop" => reached,

@@ -10,10 +10,15 @@ use crate::analysis::modes::{self, BusMode};
 use crate::config::load_config;
 use crate::failures::{FailureSpec, check_failures};
 
+/// The `--strut-model` argument.
+fn strut_model_arg(name: &str) -> anyhow::Result<StrutModel> {
+    StrutModel::parse(name).with_context(|| format!("--strut-model {name}: expected massless or two-piece"))
+}
+
 /// `fsw-sim modes`: prints the modes as a table or one JSON object.
 pub fn modes(config: &Path, fail: &[FailureSpec], bus: BusMode, strut_model: &str, json: bool) -> anyhow::Result<()> {
     let cfg = load_config(config)?;
-    let model = StrutModel::parse(strut_model).with_context(|| format!("--strut-model {strut_model}: expected massless or two-piece"))?;
+    let model = strut_model_arg(strut_model)?;
     check_failures(fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
     let result = modes::modes(&cfg, model, fail, bus)?;
     let mut out = std::io::stdout().lock();
@@ -165,8 +170,7 @@ pub struct BodeArgs {
 pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
     use crate::analysis::linear::{self, Input, LinearOptions, Output};
     let cfg = load_config(&args.config)?;
-    let model = StrutModel::parse(&args.strut_model)
-        .with_context(|| format!("--strut-model {}: expected massless or two-piece", args.strut_model))?;
+    let model = strut_model_arg(&args.strut_model)?;
     check_failures(&args.fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
     let input = Input::parse(&args.input, &cfg).map_err(|e| anyhow::anyhow!("--{e}"))?;
     let output = Output::parse(&args.output, &cfg).map_err(|e| anyhow::anyhow!("--{e}"))?;
@@ -224,7 +228,7 @@ pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
 pub fn margins(config: &Path, fail: &[FailureSpec], strut_model: &str, json: bool) -> anyhow::Result<()> {
     use crate::analysis::margins::{MarginOptions, margins};
     let cfg = load_config(config)?;
-    let model = StrutModel::parse(strut_model).with_context(|| format!("--strut-model {strut_model}: expected massless or two-piece"))?;
+    let model = strut_model_arg(strut_model)?;
     check_failures(fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
     let opts = MarginOptions { strut_model: model, ..MarginOptions::default() };
     let r = margins(&cfg, fail, &opts)?;
@@ -241,7 +245,7 @@ pub fn margins(config: &Path, fail: &[FailureSpec], strut_model: &str, json: boo
 /// `fsw-sim analyse`: the frequency-domain study of a configuration into `out`.
 pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<()> {
     let cfg = load_config(config)?;
-    let model = StrutModel::parse(strut_model).with_context(|| format!("--strut-model {strut_model}: expected massless or two-piece"))?;
+    let model = strut_model_arg(strut_model)?;
     let name = config.file_name().map_or_else(|| config.display().to_string(), |n| n.to_string_lossy().into_owned());
     let study = crate::analysis::report::analyse(&cfg, &name, model, out)?;
     let mut o = std::io::stdout().lock();

@@ -3,7 +3,7 @@
 //! event log turned into the link's telemetry messages.
 
 use nalgebra::UnitQuaternion;
-use vip_fsw::events::{Event, EventCode};
+use vip_fsw::events::Event;
 use vip_fsw::{ActuatorCommand, FaultAwareController, SensorFrame, StrutDecision};
 use vip_model::VipConfig;
 use vip_msgs::{EVENT_CAPACITY, EventEntry, TelemetryMsg, health};
@@ -47,11 +47,6 @@ pub fn health_code(d: StrutDecision) -> u8 {
         StrutDecision::Fractured => health::FRACTURED,
         StrutDecision::Stuck => health::STUCK,
     }
-}
-
-/// The name of an event code on the wire (for printing), `unknown` if none.
-pub fn event_name(code: u16) -> &'static str {
-    u8::try_from(code).ok().and_then(EventCode::from_code).map_or("unknown", EventCode::name)
 }
 
 impl Controller for HostFaultAware {

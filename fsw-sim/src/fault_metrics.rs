@@ -109,17 +109,6 @@ pub struct FaultTracker {
     lost_max: f64,
 }
 
-fn kind_of(code: f64) -> Option<FaultKind> {
-    // Event values carry small integer codes exactly.
-    if code == 1.0 {
-        Some(FaultKind::Fractured)
-    } else if code == 2.0 {
-        Some(FaultKind::Stuck)
-    } else {
-        None
-    }
-}
-
 impl FaultTracker {
     /// A tracker for a run of `duration_s` with base tick `tick_s`.
     pub fn new(cfg: &VipConfig, failures: &[Failure], duration_s: f64, tick_s: f64) -> Self {
@@ -147,7 +136,8 @@ impl FaultTracker {
             if u8::try_from(e.code).ok() != Some(EventCode::FaultIsolated.code()) {
                 continue;
             }
-            let Some(kind) = kind_of(e.values[0]) else { continue };
+            // The kind's wire code, carried exactly as a small whole number.
+            let Some(kind) = FaultKind::from_code(e.values[0] as u8).filter(|k| f64::from(k.code()) == e.values[0]) else { continue };
             let strut = e.strut;
             let t = e.tick as f64 * self.tick_s;
             let matching = self.failures.iter().find(|f| f.strut == strut && f.kind.name() == kind.name() && t + 1e-9 >= f.at_s);

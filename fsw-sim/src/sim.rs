@@ -330,9 +330,7 @@ pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut p
                 }
             };
             rate_cmd = cmd.gimbal_rate_cmd_rad_s;
-            for (o, u) in strut_cmd.iter_mut().zip(cmd.strut_force_cmd_n.iter()).take(n_struts) {
-                *o = *u;
-            }
+            strut_cmd = cmd.strut_force_cmd_n;
             if let Some(tm) = fsw.telemetry() {
                 faults.telemetry(t, tm);
             }

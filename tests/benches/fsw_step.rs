@@ -59,11 +59,8 @@ impl<T: RealField + Copy> Stream<T> {
             gimbal_angle_rad: [0.1, -0.2, 0.05, 0.3].map(c::<T>),
             ..SensorFrame::default()
         };
-        for (j, l0) in self.l0.iter().enumerate() {
-            let stretch = if self.fractured && j == 0 { 1e-5 * (t * 3.0).sin() } else { 0.0 };
-            f.strut_length_m[j] = c(l0 + stretch);
-            f.strut_force_n[j] = if self.fractured && j == 0 { T::zero() } else { c::<T>(self.k * stretch) - u[j] };
-        }
+        let stretch = |j: usize| if self.fractured && j == 0 { 1e-5 * (t * 3.0).sin() } else { 0.0 };
+        vip_tests::fill_struts(&mut f, &self.l0, self.k, &u, stretch, self.fractured.then_some(0));
         f
     }
 }

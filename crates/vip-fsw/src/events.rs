@@ -45,7 +45,7 @@ pub enum Severity {
 /// | `SensorFault` | kind ([`crate::fdi::SensorFaultKind::code`]) | the offending reading (m, N, or ticks stale) |
 /// | `SensorRecovered` | 0 | 0 |
 /// | `ModeChange` | new mode | old mode |
-/// | `AxisLost` | axis index | 0 |
+/// | `AxisLost` | x of the lost axis (unit, bus frame; the whole axis is in `FaultAwareTelemetry::lost_axes`) | y of the lost axis |
 /// | `Overrun` | ticks missed | 0 |
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(u8)]

@@ -103,7 +103,6 @@ pub struct FaultAwareController<T, const LOG: usize> {
     table: ReconfigTable<T>,
     dither: bool,
     log: EventLog<T, LOG>,
-    fractured: [bool; MAX_STRUTS],
     lengths: [Option<T>; MAX_STRUTS],
     /// Strut actuator forces commanded last tick (acting at this frame's samples), N.
     applied_n: [T; MAX_STRUTS],
@@ -137,7 +136,6 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             table: params.table,
             dither: params.dither,
             log: EventLog::new(),
-            fractured: [false; MAX_STRUTS],
             lengths: [None; MAX_STRUTS],
             applied_n: [T::zero(); MAX_STRUTS],
             integrals: [T::zero(); MAX_STRUTS],
@@ -177,9 +175,8 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         self.base.set_target(q);
     }
 
-    /// Takes in the FDI's new confirmations.
-    fn reconfigure(&mut self, tick: u64) {
-        let decisions = self.fdi.decisions();
+    /// Takes in the FDI's new confirmations (`decisions`: this tick's).
+    fn reconfigure(&mut self, tick: u64, decisions: &[StrutDecision; MAX_STRUTS]) {
         let n = usize::from(self.table.n_struts);
         let mut changed = false;
         for (i, d) in decisions.iter().enumerate().take(n) {
@@ -193,19 +190,17 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
                 *t = Some(tick);
             }
             changed = true;
-            if kind == FaultKind::Fractured {
-                if let Some(f) = self.fractured.get_mut(i) {
-                    *f = true;
+            // A fracture that leaves a mechanism loses an axis.
+            if kind == FaultKind::Fractured
+                && let Some(g) = self.table.fractured.get(i).filter(|g| g.has_mechanism)
+            {
+                let k = usize::from(self.telemetry.n_lost_axes);
+                if let Some(a) = self.telemetry.lost_axes.get_mut(k) {
+                    *a = g.lost_axis;
+                    self.telemetry.n_lost_axes = self.telemetry.n_lost_axes.saturating_add(1);
                 }
-                if let Some(g) = self.table.fractured.get(i).filter(|g| g.has_mechanism) {
-                    let k = usize::from(self.telemetry.n_lost_axes);
-                    if let Some(a) = self.telemetry.lost_axes.get_mut(k) {
-                        *a = g.lost_axis;
-                        self.telemetry.n_lost_axes = self.telemetry.n_lost_axes.saturating_add(1);
-                    }
-                    let strut = u8::try_from(i + 1).unwrap_or(NO_STRUT);
-                    self.log.push(Event::new(tick, Severity::Critical, EventCode::AxisLost, strut, [g.lost_axis.x, g.lost_axis.y]));
-                }
+                let strut = u8::try_from(i + 1).unwrap_or(NO_STRUT);
+                self.log.push(Event::new(tick, Severity::Critical, EventCode::AxisLost, strut, [g.lost_axis.x, g.lost_axis.y]));
             }
         }
         if changed && self.mode != Mode::Degraded {
@@ -223,16 +218,16 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// One base tick. Returns the command (finite for any frame).
     pub fn step(&mut self, frame: &SensorFrame<T>) -> ActuatorCommand<T> {
         self.fdi.step(frame, &self.applied_n, &mut self.log);
-        self.reconfigure(frame.tick);
+        let decisions = self.fdi.decisions();
+        self.reconfigure(frame.tick, &decisions);
         if frame.struts_fresh {
             let n = usize::from(self.table.n_struts);
-            for (i, (slot, l)) in self.lengths.iter_mut().zip(frame.strut_length_m.iter()).enumerate().take(n) {
-                let faulty = matches!(self.fdi.decisions().get(i), Some(StrutDecision::SensorFault));
-                *slot = if l.is_finite() && !faulty { Some(*l) } else { None };
+            for ((slot, l), d) in self.lengths.iter_mut().zip(frame.strut_length_m.iter()).zip(decisions.iter()).take(n) {
+                *slot = if l.is_finite() && *d != StrutDecision::SensorFault { Some(*l) } else { None };
             }
         }
-        let (table, fractured, lengths, integrals, period_s) =
-            (&self.table, &self.fractured, &self.lengths, &mut self.integrals, self.period_s);
+        let fractured = self.telemetry.confirmed.map(|c| c == Some(FaultKind::Fractured));
+        let (table, lengths, integrals, period_s) = (&self.table, &self.lengths, &mut self.integrals, self.period_s);
         let gains = *self.base.gains();
         let mut held = 0usize;
         let mode = if self.base.estimator().attitude().is_some() { self.mode } else { Mode::Standby };
@@ -242,7 +237,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             }
             let inputs =
                 HoldInputs { strut_length_m: lengths, omega_up_rad_s: c.omega_up_rad_s, omega_bus_rad_s: c.omega_bus_rad_s, period_s };
-            let (t, n) = degraded_torque(table, fractured, (&gains.kp_nm, &gains.kd_nms), &c.error, &inputs, integrals);
+            let (t, n) = degraded_torque(table, &fractured, (&gains.kp_nm, &gains.kd_nms), &c.error, &inputs, integrals);
             held = n;
             t
         });
@@ -254,7 +249,6 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         }
         if self.dither {
             let d = self.fdi.dither_command(frame.tick);
-            let decisions = self.fdi.decisions();
             for ((out, u), dec) in cmd.strut_force_cmd_n.iter_mut().zip(d.iter()).zip(decisions.iter()) {
                 // A failed strut's actuator does nothing useful; leave it at zero.
                 *out = if dec.fault().is_none() && u.is_finite() { *u } else { T::zero() };

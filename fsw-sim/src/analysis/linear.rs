@@ -36,7 +36,7 @@
 use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
 use vip_model::consts::NV;
 use vip_model::dynamics::{Inputs, PlantModel};
-use vip_model::failure::{FailureKind, StrutStatus};
+use vip_model::failure::StrutStatus;
 use vip_model::linearise::{FD_STEP, displaced, linearise};
 use vip_model::state::{GenVec, PlantState};
 use vip_model::{StrutModel, VipConfig};
@@ -462,6 +462,16 @@ impl StateSpace {
     }
 }
 
+/// A rigid rotation of the whole satellite by the small rotation vector `theta` (rad)
+/// about the system's centre of mass at the reference pose, in the 12 coordinates.
+pub fn rigid_rotation(cfg: &VipConfig, theta: &nalgebra::Vector3<f64>) -> DVector<f64> {
+    let (mb, mu) = (cfg.bus.mass_kg, cfg.up.body.mass_kg);
+    let com = cfg.up.position_bus_m * (mu / (mb + mu));
+    let up = theta.cross(&(cfg.up.position_bus_m - com));
+    let bus = theta.cross(&(-com));
+    DVector::from_iterator(NV, up.iter().chain(theta.iter()).chain(bus.iter()).chain(theta.iter()).cloned())
+}
+
 /// Log-spaced frequencies from `from` to `to` (both included), Hz.
 pub fn log_space(from: f64, to: f64, points: usize) -> Vec<f64> {
     if points < 2 {
@@ -502,7 +512,12 @@ pub const UNWRAP_STEP_DECADES: f64 = 1.0 / 200.0;
 pub fn bode(ss: &StateSpace, input: Input, output: Output, freqs: &[f64]) -> anyhow::Result<Vec<BodePoint>> {
     let col = ss.input_index(input).ok_or_else(|| anyhow::anyhow!("no such input"))?;
     let row = ss.output_index(output).ok_or_else(|| anyhow::anyhow!("no such output"))?;
-    let h_at = |f: f64| -> anyhow::Result<Complex<f64>> { Ok(ss.response(f, &[row], &[col])?[(0, 0)]) };
+    bode_of(freqs, |f| Ok(ss.response(f, &[row], &[col])?[(0, 0)]))
+}
+
+/// The Bode points of any frequency response `h_at` at `freqs` (ascending), the phase
+/// unwrapped as [`bode`] does.
+pub fn bode_of(freqs: &[f64], mut h_at: impl FnMut(f64) -> anyhow::Result<Complex<f64>>) -> anyhow::Result<Vec<BodePoint>> {
     let mut points = Vec::with_capacity(freqs.len());
     let mut prev: Option<(f64, f64)> = None; // (frequency, unwrapped phase)
     for &f in freqs {
@@ -529,9 +544,4 @@ pub fn bode(ss: &StateSpace, input: Input, output: Output, freqs: &[f64]) -> any
 /// `x` wrapped into [-pi, pi).
 fn wrap_pi(x: f64) -> f64 {
     (x + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
-}
-
-/// Whether a failure set has a fractured strut.
-pub fn has_fracture(failures: &[FailureSpec]) -> bool {
-    failures.iter().any(|f| f.kind == FailureKind::Fractured)
 }

@@ -39,7 +39,7 @@ use vip_fsw::controller::PdGains;
 use vip_model::failure::FailureKind;
 use vip_model::{StrutModel, VipConfig};
 
-use crate::analysis::linear::{Input, LinearOptions, Output, StateSpace, log_space, state_space, unwrap};
+use crate::analysis::linear::{self, Input, LinearOptions, Output, StateSpace, log_space, state_space, unwrap};
 use crate::analysis::modes::BusMode;
 use crate::failures::FailureSpec;
 use crate::fsw_params::fsw_params;
@@ -284,23 +284,6 @@ fn closed_loop(ss: &StateSpace, k: &LoopConstants, rows: &[usize], cols: &[usize
     a
 }
 
-/// The initial state of a rigid rotation of the whole satellite by `theta` (rad) about
-/// the system's centre of mass, in the reduced coordinates.
-fn rigid_rotation(ss: &StateSpace, cfg: &VipConfig, theta: nalgebra::Vector3<f64>) -> DVector<f64> {
-    let (mb, mu) = (cfg.bus.mass_kg, cfg.up.body.mass_kg);
-    let com = cfg.up.position_bus_m * (mu / (mb + mu));
-    let mut x = DVector::<f64>::zeros(12);
-    let up = theta.cross(&(cfg.up.position_bus_m - com));
-    let bus = theta.cross(&(-com));
-    for i in 0..3 {
-        x[i] = up[i];
-        x[3 + i] = theta[i];
-        x[6 + i] = bus[i];
-        x[9 + i] = theta[i];
-    }
-    ss.basis.transpose() * x
-}
-
 /// The plant rows (attitude x, y, z, rate x, y, z) and columns (torque x, y, z) of the loop.
 fn channels(ss: &StateSpace) -> anyhow::Result<(Vec<usize>, Vec<usize>)> {
     let idx = |o: Output| ss.output_index(o).ok_or_else(|| anyhow::anyhow!("the linear model lacks the output {o:?}"));
@@ -315,13 +298,12 @@ fn channels(ss: &StateSpace) -> anyhow::Result<(Vec<usize>, Vec<usize>)> {
 type LoopAt = ([Complex<f64>; 3], DMatrix<Complex<f64>>);
 
 /// [`LoopAt`] at each frequency.
-fn loops(ss: &StateSpace, cfg: &VipConfig, freqs: &[f64]) -> anyhow::Result<Vec<LoopAt>> {
-    let k = constants(cfg);
+fn loops(ss: &StateSpace, k: &LoopConstants, freqs: &[f64]) -> anyhow::Result<Vec<LoopAt>> {
     let (rows, cols) = channels(ss)?;
     freqs
         .iter()
         .map(|&f| {
-            let g = loop_matrix(ss, &k, f, &rows, &cols)?;
+            let g = loop_matrix(ss, k, f, &rows, &cols)?;
             Ok(([loop_at_a_time(&g, 0), loop_at_a_time(&g, 1), loop_at_a_time(&g, 2)], g))
         })
         .collect()
@@ -329,7 +311,7 @@ fn loops(ss: &StateSpace, cfg: &VipConfig, freqs: &[f64]) -> anyhow::Result<Vec<
 
 /// The per-axis loop transfer functions (loop at a time) at each frequency.
 pub fn loop_response(ss: &StateSpace, cfg: &VipConfig, freqs: &[f64]) -> anyhow::Result<Vec<[Complex<f64>; 3]>> {
-    Ok(loops(ss, cfg, freqs)?.into_iter().map(|(l, _)| l).collect())
+    Ok(loops(ss, &constants(cfg), freqs)?.into_iter().map(|(l, _)| l).collect())
 }
 
 fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyhow::Result<LoopAnalysis> {
@@ -339,7 +321,7 @@ fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyho
     let freqs = log_space(GRID_FROM_HZ, 0.5 * cfg.controller.rate_hz, GRID_POINTS);
     let mut per_axis: [Vec<Complex<f64>>; 3] = Default::default();
     let (mut rd_min, mut rd_hz) = (f64::INFINITY, f64::NAN);
-    for (&f, (l, g)) in freqs.iter().zip(loops(ss, cfg, &freqs)?) {
+    for (&f, (l, g)) in freqs.iter().zip(loops(ss, &k, &freqs)?) {
         for (acc, li) in per_axis.iter_mut().zip(l) {
             acc.push(li);
         }
@@ -363,7 +345,8 @@ fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyho
     let phi = (&a_cl * RESPONSE_STEP_S).exp();
     let theta = nalgebra::Vector3::from(opts.initial_error_deg.map(f64::to_radians));
     let mut z = DVector::<f64>::zeros(a_cl.nrows());
-    z.rows_mut(0, n2 / 2).copy_from(&rigid_rotation(ss, cfg, theta));
+    // The initial error as a rigid rotation of the whole satellite, in reduced coordinates.
+    z.rows_mut(0, n2 / 2).copy_from(&(ss.basis.transpose() * linear::rigid_rotation(cfg, &theta)));
     let n_struts = cfg.n_struts();
     let len_rows: Vec<usize> = (0..n_struts).map(|i| idx(Output::StrutLength(i))).collect::<Result<_, _>>()?;
     let mut peak = vec![0.0f64; n_struts];

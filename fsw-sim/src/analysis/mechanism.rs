@@ -101,17 +101,9 @@ pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow:
     let t = &free.basis;
     let m_full = t * &free.mass * t.transpose(); // T is orthonormal and square for the free nominal model
     let (mb, mu) = (cfg.bus.mass_kg, cfg.up.body.mass_kg);
-    let com = cfg.up.position_bus_m * (mu / (mb + mu));
     let mut v = DMatrix::<f64>::zeros(12, 4);
     for (k, axis) in [Vector3::x(), Vector3::y(), Vector3::z()].iter().enumerate() {
-        let up = axis.cross(&(cfg.up.position_bus_m - com));
-        let bus = axis.cross(&(-com));
-        for i in 0..3 {
-            v[(i, k)] = up[i];
-            v[(3 + i, k)] = axis[i];
-            v[(6 + i, k)] = bus[i];
-            v[(9 + i, k)] = axis[i];
-        }
+        v.set_column(k, &linear::rigid_rotation(cfg, axis));
     }
     // The mechanism is a motion of the platform relative to the bus: carried by a common
     // translation that keeps the centre of mass, it stays in the null space of K.

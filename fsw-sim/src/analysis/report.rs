@@ -142,14 +142,11 @@ fn representative(cfg: &VipConfig) -> Vec<Vec<FailureSpec>> {
 
 /// Loop magnitude and phase of axis `axis` of the free-bus, centre-of-mass-held model.
 fn loop_curve(ss: &StateSpace, cfg: &VipConfig, axis: usize, freqs: &[f64]) -> Result<Vec<BodePoint>> {
-    let l: Vec<Complex<f64>> = margins::loop_response(ss, cfg, freqs)?.into_iter().map(|m| m[axis]).collect();
-    let mut ph: Vec<f64> = l.iter().map(|z| z.arg()).collect();
-    linear::unwrap(&mut ph);
-    Ok(freqs
-        .iter()
-        .zip(l.iter().zip(ph))
-        .map(|(&f, (z, p))| BodePoint { frequency_hz: f, magnitude_db: 20.0 * z.norm().log10(), phase_deg: p.to_degrees() })
-        .collect())
+    let at = |f: f64| -> Result<Complex<f64>> {
+        let l = margins::loop_response(ss, cfg, &[f])?;
+        l.first().map(|l| l[axis]).ok_or_else(|| anyhow::anyhow!("no loop response at {f} Hz"))
+    };
+    linear::bode_of(freqs, at)
 }
 
 /// Runs the study on `cfg` and writes it to `out`.

@@ -205,7 +205,7 @@ pub fn msg_to_command(m: &CommandMsg) -> ActuatorCommand<f64> {
         tick: m.tick,
         gimbal_rate_cmd_rad_s: m.gimbal_rate_cmd_rad_s,
         strut_force_cmd_n: m.strut_force_cmd_n,
-        mode: if m.mode == Mode::Baseline as u8 { Mode::Baseline } else { Mode::Standby },
+        mode: Mode::from_code(m.mode).unwrap_or(Mode::Standby),
         torque_cmd_up_nm: m.torque_cmd_up_nm,
         singularity_measure: m.singularity_measure,
     }
