@@ -2,7 +2,7 @@
 //! baseline controller through the platform dynamics, margins, closed-loop poles, and a
 //! verdict that says what the nonlinear plant really does.
 //!
-//! **The loop.** The plant is the linear model ([`linear`](super::linear)) with the bus
+//! **The loop.** The plant is the linear model ([`linear`]) with the bus
 //! free and the system's centre of mass held (pure torques cannot move it), from the CMG
 //! torque on the up platform (`torque-x|y|z`, N m) to the bus attitude `theta` (rad) and
 //! rate `w` (rad/s). The baseline law, linearised (`e = sin(theta/2) axis ~ theta/2`):
