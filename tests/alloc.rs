@@ -33,7 +33,7 @@ const ONSET_S: f64 = 7.3 * H;
 
 fn reference_config() -> VipConfig {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/vip-reference.toml"));
-    fsw_sim::config::load_config(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    fsw_sim::input::config::load_config(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// Allocations counted over the steps before the onset step, the onset step itself

@@ -1,11 +1,11 @@
-//! The host configuration reader (`fsw_sim::config`): the reference files load,
+//! The host configuration reader (`fsw_sim::input::config`): the reference files load,
 //! and every kind of bad file is refused with a message naming the file, the key,
 //! the value and the reason. Each bad file is the reference file with one textual
 //! change.
 
 use std::path::{Path, PathBuf};
 
-use fsw_sim::config::{ConfigFileError, load_config, parse_config};
+use fsw_sim::input::config::{ConfigFileError, load_config, parse_config};
 use vip_model::config::StrutParams;
 
 const REFERENCE: &str = include_str!("../config/vip-reference.toml");

@@ -51,8 +51,8 @@ fn frame<T: RealField + Copy>(p: &FdiParams<f64>, k: u64) -> (SensorFrame<T>, [T
 fn fdi_allocates_nothing<T: RealField + Copy>() {
     const STEPS: u64 = 20_000;
     let cfg = vip_tests::reference();
-    let p64: FdiParams<f64> = fsw_sim::fdi_params::fdi_params(&cfg, 0.5);
-    let p: FdiParams<T> = fsw_sim::fdi_params::fdi_params(&cfg, 0.5);
+    let p64: FdiParams<f64> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, 0.5);
+    let p: FdiParams<T> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, 0.5);
     let frames: Vec<(SensorFrame<T>, [T; MAX_STRUTS])> = (0..STEPS).map(|k| frame::<T>(&p64, k)).collect();
     let mut fdi = StrutFdi::new(&p).expect("valid parameters");
     let mut log = EventLog::<T, EVENT_LOG_CAPACITY>::new();

@@ -15,7 +15,7 @@
 
 use std::hint::black_box;
 
-use fsw_sim::fsw_params::fsw_params;
+use fsw_sim::fsw::fsw_params::fsw_params;
 use nalgebra::{RealField, UnitQuaternion};
 use vip_fsw::{BaselineController, FaultAwareController, Mode, SensorFrame};
 
@@ -98,7 +98,7 @@ fn step_allocates_nothing_f32() {
 fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
     const STEPS: u64 = 10_000;
     let cfg = vip_tests::reference();
-    let p = fsw_sim::fault_params::fault_aware_params::<T>(&cfg, 0.5).expect("parameters");
+    let p = fsw_sim::fsw::fault_params::fault_aware_params::<T>(&cfg, 0.5).expect("parameters");
     let l0: Vec<f64> = cfg.struts.iter().map(|s| cfg.natural_length_m(s)).collect();
     let k = cfg.struts[0].params.stiffness_n_m;
     let frames: Vec<SensorFrame<T>> = (0..STEPS)

@@ -36,7 +36,7 @@ impl Rng {
 fn fuzz<T: RealField + Copy>(seed: u64, steps: u64) {
     let cfg = vip_tests::reference();
     let dither = 0.5;
-    let p = fsw_sim::fault_params::fault_aware_params::<T>(&cfg, dither).expect("parameters");
+    let p = fsw_sim::fsw::fault_params::fault_aware_params::<T>(&cfg, dither).expect("parameters");
     let l0: Vec<f64> = cfg.struts.iter().map(|s| cfg.natural_length_m(s)).collect();
     let mut ctl = FaultAwareController::<T, 16>::new(&p).expect("valid");
     let mut rng = Rng(seed);

@@ -13,7 +13,7 @@ pub fn workspace_root() -> PathBuf {
 /// Loads a configuration shipped in `config/`.
 pub fn load(name: &str) -> VipConfig {
     let path = workspace_root().join("config").join(name);
-    match fsw_sim::config::load_config(&path) {
+    match fsw_sim::input::config::load_config(&path) {
         Ok(c) => c,
         Err(e) => panic!("{}: {e}", path.display()),
     }

@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
-use fsw_sim::config::parse_config;
-use fsw_sim::fault_params::fault_aware_params;
-use fsw_sim::param_table::{TableSource, config_hash, param_table};
+use fsw_sim::fsw::fault_params::fault_aware_params;
+use fsw_sim::fsw::param_table::{TableSource, config_hash, param_table};
+use fsw_sim::input::config::parse_config;
 
 /// The committed firmware table, compiled into this test.
 #[path = "../firmware/src/params.rs"]
@@ -18,7 +18,7 @@ mod firmware_params;
 
 const CONFIG: &str = "config/vip-reference.toml";
 const OUT: &str = "firmware/src/params.rs";
-const DITHER_N: f64 = fsw_sim::scenario::DEFAULT_DITHER_N;
+const DITHER_N: f64 = fsw_sim::input::scenario::DEFAULT_DITHER_N;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))

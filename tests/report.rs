@@ -1,4 +1,4 @@
-//! Regression tests of the run report and the run comparison (`fsw_sim::report`), on
+//! Regression tests of the run report and the run comparison (`fsw_sim::output::report`), on
 //! synthetic run directories written here (a decaying sinusoid, 6 struts).
 
 use std::fmt::Write as _;
@@ -6,8 +6,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use fsw_sim::plots::{Overlay, Timeseries};
-use fsw_sim::report::{self, COMPARE_FIGURES, REPORT_FIGURES};
+use fsw_sim::output::plots::{Overlay, Timeseries};
+use fsw_sim::output::report::{self, COMPARE_FIGURES, REPORT_FIGURES};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 

@@ -1,4 +1,4 @@
-//! The scenario reader (`fsw_sim::scenario`): every shipped scenario loads, and
+//! The scenario reader (`fsw_sim::input::scenario`): every shipped scenario loads, and
 //! every kind of bad scenario is refused with a message naming the file, the key,
 //! the value and the reason. Each bad file is `scenarios/nominal.toml` with one
 //! textual change, written to its own temporary directory next to a copy of the
@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use fsw_sim::scenario::{ControllerKind, ScenarioError, StepLimit, StepLimits, load_scenario, parse_scenario};
+use fsw_sim::input::scenario::{ControllerKind, ScenarioError, StepLimit, StepLimits, load_scenario, parse_scenario};
 use vip_model::{FailureKind, StrutModel};
 use vip_tests::workspace_root;
 
@@ -359,7 +359,7 @@ fn fault_aware_controller_and_its_settings() {
     assert_eq!(scn.controller.name(), "fault-aware");
     assert_eq!(scn.fault_aware.dither_n, 0.1);
     let default = load_scenario(&write_scenario("fault_aware_default", &fa)).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(default.fault_aware.dither_n, fsw_sim::scenario::DEFAULT_DITHER_N);
+    assert_eq!(default.fault_aware.dither_n, fsw_sim::input::scenario::DEFAULT_DITHER_N);
 
     let text = format!("{}\n[fault_aware]\ndither = 0.1\n", nominal());
     message("fault_aware_on_baseline", &text, &["fault_aware.dither = 0.1", "applies to controller = \"fault-aware\" only"]);
@@ -471,7 +471,7 @@ fn config_errors_are_wrapped() {
         Err(e) => e.to_string(),
     };
     println!("{m}\n");
-    let config_message = match fsw_sim::config::load_config(&dir.join("bad.toml")) {
+    let config_message = match fsw_sim::input::config::load_config(&dir.join("bad.toml")) {
         Ok(_) => panic!("the configuration was accepted"),
         Err(e) => e.to_string(),
     };

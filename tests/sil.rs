@@ -96,7 +96,7 @@ fn tag(name: &str) -> String {
 
 /// Files iceoryx2 left for run `tag`: shared memory and its node and service records.
 fn leftovers(tag: &str) -> Vec<PathBuf> {
-    let prefix = fsw_sim::sil::link::prefix(tag);
+    let prefix = fsw_sim::link::iceoryx::services::prefix(tag);
     let root = std::env::temp_dir().join("iceoryx2");
     let mut found = Vec::new();
     for dir in [PathBuf::from("/dev/shm"), root.join("nodes"), root.join("services")] {
@@ -299,8 +299,8 @@ fn messages_round_trip_bit_for_bit() {
         gimbal_rate_rad_s: [1e-9; 4],
     };
     let q = UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(0.01, -0.02, 0.3));
-    let m = fsw_sim::sil::frame_to_msg(&f, &q, 3, vip_msgs::frame_kind::TICK);
-    let (g, q2) = fsw_sim::sil::msg_to_frame(&m);
+    let m = fsw_sim::link::messages::frame_to_msg(&f, &q, 3, vip_msgs::frame_kind::TICK);
+    let (g, q2) = fsw_sim::link::messages::msg_to_frame(&m);
     let bits = |x: &SensorFrame<f64>| format!("{:?}", (x.omega_up_rad_s.map(f64::to_bits), x.omega_bus_rad_s.map(f64::to_bits)));
     assert_eq!(bits(&f), bits(&g));
     assert_eq!(format!("{f:?}"), format!("{g:?}"));
@@ -311,5 +311,5 @@ fn messages_round_trip_bit_for_bit() {
         mode: Mode::Baseline,
         ..ActuatorCommand::default()
     };
-    assert_eq!(fsw_sim::sil::msg_to_command(&fsw_sim::sil::command_to_msg(&c)), c);
+    assert_eq!(fsw_sim::link::messages::msg_to_command(&fsw_sim::link::messages::command_to_msg(&c)), c);
 }

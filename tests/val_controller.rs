@@ -42,7 +42,7 @@
 //! -4 %, which only the trajectory bound catches.
 //! The same loop runs with the controller in f32 (plant in f64).
 
-use fsw_sim::fsw_params::fsw_params;
+use fsw_sim::fsw::fsw_params::fsw_params;
 use nalgebra::{Matrix3, Quaternion, RealField, UnitQuaternion, Vector3};
 use vip_fsw::{BaselineController, FswParams, Mode, SensorFrame};
 use vip_tests::reference;

@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use fsw_sim::sim::sensor_frame;
+use fsw_sim::run::sensor_frame;
 use nalgebra::RealField;
 use vip_fsw::SensorFrame;
 use vip_fsw::consts::{EVENT_LOG_CAPACITY, MAX_STRUTS};
@@ -42,7 +42,7 @@ struct Outcome {
 /// Runs `cfg` for `duration_s` with `failure`, noise and imbalance on, gimbals at rest,
 /// the FDI's dither of `dither_n` through the strut actuators.
 fn run(cfg: &VipConfig, failure: Option<Failure>, duration_s: f64, dither_n: f64, seed: u64, keep_rates: bool) -> Outcome {
-    let params: FdiParams<f64> = fsw_sim::fdi_params::fdi_params(cfg, dither_n);
+    let params: FdiParams<f64> = fsw_sim::fsw::fdi_params::fdi_params(cfg, dither_n);
     run_with(cfg, &params, failure, duration_s, seed, keep_rates)
 }
 
@@ -149,18 +149,18 @@ fn every_single_failure(name: &str, cfg: &VipConfig, dither_n: f64) -> [f64; 2] 
 
 #[test]
 fn val_every_single_failure_reference() {
-    every_single_failure("reference", &vip_tests::reference(), fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+    every_single_failure("reference", &vip_tests::reference(), fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
 }
 
 #[test]
 fn val_every_single_failure_octostrut() {
-    every_single_failure("octostrut", &vip_tests::octostrut(), fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+    every_single_failure("octostrut", &vip_tests::octostrut(), fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
 }
 
 fn nominal(name: &str, cfg: &VipConfig, duration_s: f64, dither_n: f64) {
     let started = Instant::now();
     let o = run(cfg, None, duration_s, dither_n, 42, false);
-    let p: FdiParams<f64> = fsw_sim::fdi_params::fdi_params(cfg, dither_n);
+    let p: FdiParams<f64> = fsw_sim::fsw::fdi_params::fdi_params(cfg, dither_n);
     println!(
         "{name}, {duration_s} s nominal, dither {dither_n} N: {} events, max energy {:.1} (threshold {:.1}), max |z| {:.2} (threshold {:.2}), {:.1} s wall",
         o.events.len(),
@@ -171,7 +171,7 @@ fn nominal(name: &str, cfg: &VipConfig, duration_s: f64, dither_n: f64) {
         started.elapsed().as_secs_f64()
     );
     for e in &o.events {
-        println!("  {}", fsw_sim::fdi_params::EventText { event: e, base_rate_hz: 1000.0 });
+        println!("  {}", fsw_sim::fsw::fdi_params::EventText { event: e, base_rate_hz: 1000.0 });
     }
     assert!(o.events.is_empty(), "{name}: false alarms in a nominal run");
     assert_eq!(o.decisions, [StrutDecision::Healthy; MAX_STRUTS]);
@@ -180,7 +180,7 @@ fn nominal(name: &str, cfg: &VipConfig, duration_s: f64, dither_n: f64) {
 #[test]
 fn val_no_false_alarm_60_s() {
     for (name, cfg) in [("reference", vip_tests::reference()), ("octostrut", vip_tests::octostrut())] {
-        nominal(name, &cfg, 60.0, fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+        nominal(name, &cfg, 60.0, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
         nominal(name, &cfg, 60.0, 0.0);
     }
 }
@@ -191,7 +191,7 @@ fn val_no_false_alarm_60_s() {
 #[ignore]
 fn val_no_false_alarm_one_hour() {
     for (name, cfg) in [("reference", vip_tests::reference()), ("octostrut", vip_tests::octostrut())] {
-        nominal(name, &cfg, 3600.0, fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+        nominal(name, &cfg, 3600.0, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
         nominal(name, &cfg, 3600.0, 0.0);
     }
 }
@@ -225,7 +225,7 @@ fn dither_cost_bus_rate_jitter() {
         }
         worst
     };
-    let (off, on) = (rms(0.0), rms(fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N));
+    let (off, on) = (rms(0.0), rms(fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N));
     println!("bus rate jitter (rms, worst axis, 1..2 s): no dither {off:.3e} rad/s, dither {on:.3e} rad/s");
     assert!(on.is_finite() && off.is_finite());
 }
@@ -235,8 +235,8 @@ fn dither_cost_bus_rate_jitter() {
 #[test]
 fn val_f32_detector() {
     let cfg = vip_tests::reference();
-    let p64: FdiParams<f64> = fsw_sim::fdi_params::fdi_params(&cfg, fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
-    let p32: FdiParams<f32> = fsw_sim::fdi_params::fdi_params(&cfg, fsw_sim::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+    let p64: FdiParams<f64> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
+    let p32: FdiParams<f32> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
     for kind in [FailureKind::Fractured, FailureKind::Stuck] {
         let o = run_f32(&cfg, &p32, &p64, Failure { strut: 2, kind, at_s: ONSET_S });
         println!("f32 strut 2 {}: {:?} at {:?}", kind.name(), o.0, o.1);
@@ -292,7 +292,7 @@ fn run_f32(cfg: &VipConfig, p32: &FdiParams<f32>, p64: &FdiParams<f64>, f: Failu
 #[test]
 fn property_arbitrary_frames_never_panic() {
     fn go<T: RealField + Copy>(cfg: &VipConfig) {
-        let p: FdiParams<T> = fsw_sim::fdi_params::fdi_params(cfg, 0.5);
+        let p: FdiParams<T> = fsw_sim::fsw::fdi_params::fdi_params(cfg, 0.5);
         let mut fdi = StrutFdi::new(&p).expect("valid");
         let mut log = EventLog::<T, 8>::new();
         let mut rng = vip_model::rng::Rng::for_stream(2024, 77);

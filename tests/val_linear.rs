@@ -5,8 +5,8 @@ use std::f64::consts::PI;
 
 use fsw_sim::analysis::linear::{self, Input, LinearOptions, Output, StateSpace};
 use fsw_sim::analysis::modes::{self, BusMode};
-use fsw_sim::failures::FailureSpec;
-use fsw_sim::fsw_params::total_inertia_kg_m2;
+use fsw_sim::fsw::fsw_params::total_inertia_kg_m2;
+use fsw_sim::input::failures::FailureSpec;
 use nalgebra::Complex;
 use vip_model::{Failure, FailureKind, Inputs, Plant, StrutModel, VipConfig};
 use vip_tests::reference;

@@ -1,10 +1,10 @@
 //! The margins verdicts against closed-loop nonlinear runs of the same cases.
 
 use fsw_sim::analysis::margins::{self, MarginOptions};
-use fsw_sim::failures::FailureSpec;
-use fsw_sim::plots::Timeseries;
-use fsw_sim::scenario::load_scenario;
-use fsw_sim::sim;
+use fsw_sim::input::failures::FailureSpec;
+use fsw_sim::input::scenario::load_scenario;
+use fsw_sim::output::plots::Timeseries;
+use fsw_sim::run;
 use vip_model::{Failure, FailureKind};
 use vip_tests::{reference, workspace_root};
 
@@ -25,7 +25,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
         scn.duration_s = 60.0;
         scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
         let out = dir.join(format!("run-{}", set.iter().map(|f| f.to_string().replace(':', "-")).collect::<String>()));
-        let summary = sim::run(&scn, Some(&out), |_| {}).unwrap().summary;
+        let summary = run::run(&scn, Some(&out), |_| {}).unwrap().summary;
         let ts = Timeseries::read_csv(&out.join("timeseries.csv")).unwrap();
         let mut reached = false;
         let mut near = false;

@@ -15,7 +15,7 @@
 //!    that mode's frequency and stays in it.
 
 use fsw_sim::analysis::modes::{self, BusMode};
-use fsw_sim::failures::FailureSpec;
+use fsw_sim::input::failures::FailureSpec;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 use vip_model::{FailureKind, Inputs, Plant, StrutModel, VipConfig};
 use vip_tests::{octostrut, reference, without_dissipation};

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use fsw_sim::analysis::modes::BusMode;
-use fsw_sim::failures::FailureSpec;
+use fsw_sim::input::failures::FailureSpec;
 
 /// Simulator and analyses of a satellite whose CMGs sit on a Stewart vibration
 /// isolation platform, with fractured and stuck struts.
@@ -136,20 +136,20 @@ enum Command {
     },
     /// Software in the loop: runs a scenario with the flight software in a separate
     /// process over iceoryx2, lockstep (outputs equal `run`'s) or paced in real time.
-    Sil(fsw_sim::sil::SilArgs),
+    Sil(fsw_sim::cli::sil::SilArgs),
     /// The flight-software node of a `sil` run (started by the plant, or by hand with
     /// `--node external`).
-    Node(fsw_sim::sil::NodeArgs),
+    Node(fsw_sim::cli::sil::NodeArgs),
     /// Measures the link: lockstep ticks per second, real-time round trips, against a
     /// Unix-domain socket carrying the same messages.
-    SilBench(fsw_sim::sil::bench::BenchArgs),
+    SilBench(fsw_sim::link::bench::BenchArgs),
     /// Writes the fault-aware controller's f32 parameters of a configuration as Rust
     /// source (`pub fn params()`), for an onboard build without a configuration reader.
     ParamTable {
         /// Configuration file, relative to the workspace root (the header names it so).
         config: PathBuf,
         /// Strut-monitor dither amplitude, N (0: off).
-        #[arg(long, default_value_t = fsw_sim::scenario::DEFAULT_DITHER_N)]
+        #[arg(long, default_value_t = fsw_sim::input::scenario::DEFAULT_DITHER_N)]
         dither: f64,
         /// Output file (default: standard output).
         #[arg(long)]
@@ -172,11 +172,11 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Modes { config, fail, bus, strut_model, json } => fsw_sim::commands::modes(&config, &fail, bus, &strut_model, json),
-        Command::Run { scenario, out } => fsw_sim::commands::run(&scenario, out.as_deref()),
-        Command::Bench { scenario, repeat } => fsw_sim::commands::bench(&scenario, repeat),
+        Command::Modes { config, fail, bus, strut_model, json } => fsw_sim::cli::commands::modes(&config, &fail, bus, &strut_model, json),
+        Command::Run { scenario, out } => fsw_sim::cli::commands::run(&scenario, out.as_deref()),
+        Command::Bench { scenario, repeat } => fsw_sim::cli::commands::bench(&scenario, repeat),
         Command::Bode { config, fail, bus, input, output, from_hz, to_hz, points, strut_model, json, out } => {
-            fsw_sim::commands::bode(&fsw_sim::commands::BodeArgs {
+            fsw_sim::cli::commands::bode(&fsw_sim::cli::commands::BodeArgs {
                 config,
                 fail,
                 bus,
@@ -190,15 +190,15 @@ fn main() -> ExitCode {
                 out,
             })
         }
-        Command::Margins { config, fail, strut_model, json } => fsw_sim::commands::margins(&config, &fail, &strut_model, json),
-        Command::Analyse { config, out, strut_model } => fsw_sim::commands::analyse(&config, &out, &strut_model),
-        Command::FailureTable { scenario, onset } => fsw_sim::commands::failure_table(&scenario, onset),
-        Command::Compare { dirs, out } => fsw_sim::commands::compare(&dirs, out.as_deref()),
-        Command::Sil(a) => fsw_sim::sil::sil_command(&a),
-        Command::Node(a) => fsw_sim::sil::node_command(&a),
-        Command::SilBench(a) => fsw_sim::sil::bench::bench_command(&a),
-        Command::ParamTable { config, dither, out } => fsw_sim::commands::param_table(&config, dither, out.as_deref()),
-        Command::Record { scenario, ticks, out } => fsw_sim::record::record(&scenario, ticks, &out),
+        Command::Margins { config, fail, strut_model, json } => fsw_sim::cli::commands::margins(&config, &fail, &strut_model, json),
+        Command::Analyse { config, out, strut_model } => fsw_sim::cli::commands::analyse(&config, &out, &strut_model),
+        Command::FailureTable { scenario, onset } => fsw_sim::cli::commands::failure_table(&scenario, onset),
+        Command::Compare { dirs, out } => fsw_sim::cli::commands::compare(&dirs, out.as_deref()),
+        Command::Sil(a) => fsw_sim::cli::sil::sil_command(&a),
+        Command::Node(a) => fsw_sim::cli::sil::node_command(&a),
+        Command::SilBench(a) => fsw_sim::link::bench::bench_command(&a),
+        Command::ParamTable { config, dither, out } => fsw_sim::cli::commands::param_table(&config, dither, out.as_deref()),
+        Command::Record { scenario, ticks, out } => fsw_sim::link::record::record(&scenario, ticks, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,8 +12,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use fsw_sim::analysis::linear::{self, Input, LinearOptions, Output};
 use fsw_sim::analysis::margins::{self, MarginOptions};
 use fsw_sim::analysis::modes::BusMode;
-use fsw_sim::analysis::report::analyse;
-use fsw_sim::failures::FailureSpec;
+use fsw_sim::analysis::study::analyse;
+use fsw_sim::input::failures::FailureSpec;
 use vip_model::{FailureKind, StrutModel};
 use vip_tests::reference;
 

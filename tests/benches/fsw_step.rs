@@ -15,8 +15,8 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fsw_sim::fault_params::fault_aware_params;
-use fsw_sim::fsw_params::fsw_params;
+use fsw_sim::fsw::fault_params::fault_aware_params;
+use fsw_sim::fsw::fsw_params::fsw_params;
 use nalgebra::{RealField, UnitQuaternion};
 use vip_fsw::{BaselineController, FaultAwareController, SensorFrame};
 

@@ -29,7 +29,7 @@ const RESTART_EVERY: u64 = 1000;
 
 fn reference_config() -> VipConfig {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/vip-reference.toml"));
-    match fsw_sim::config::load_config(path) {
+    match fsw_sim::input::config::load_config(path) {
         Ok(cfg) => cfg,
         Err(e) => panic!("{}: {e}", path.display()),
     }

@@ -42,7 +42,7 @@ use vip_model::state::{GenVec, PlantState};
 use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::modes::BusMode;
-use crate::failures::FailureSpec;
+use crate::input::failures::FailureSpec;
 
 /// How much heavier the held bus is than the real one.
 const HELD_BUS_FACTOR: f64 = 1e8;

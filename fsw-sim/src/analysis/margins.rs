@@ -41,8 +41,8 @@ use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::linear::{self, Input, LinearOptions, Output, StateSpace, log_space, state_space, unwrap};
 use crate::analysis::modes::BusMode;
-use crate::failures::FailureSpec;
-use crate::fsw_params::fsw_params;
+use crate::fsw::fsw_params::fsw_params;
+use crate::input::failures::FailureSpec;
 
 /// A pole this close to zero (rad/s) is a zero pole (rigid-body or mechanism): the
 /// finite-difference noise on one is about 1e-6 rad/s, the slowest designed pole of the

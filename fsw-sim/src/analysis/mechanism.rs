@@ -31,7 +31,7 @@ use vip_model::{FailureKind, StrutModel, VipConfig};
 
 use crate::analysis::linear::{self, LinearOptions};
 use crate::analysis::modes::{self, BusMode};
-use crate::failures::FailureSpec;
+use crate::input::failures::FailureSpec;
 
 /// The mechanism of one fractured strut.
 #[derive(Debug, Clone, Serialize)]

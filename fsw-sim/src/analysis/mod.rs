@@ -5,4 +5,4 @@ pub mod linear;
 pub mod margins;
 pub mod mechanism;
 pub mod modes;
-pub mod report;
+pub mod study;

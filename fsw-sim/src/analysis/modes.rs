@@ -20,7 +20,7 @@ use vip_model::consts::NV;
 use vip_model::failure::{FailureKind, StrutStatus};
 use vip_model::{StrutModel, VipConfig};
 
-use crate::failures::FailureSpec;
+use crate::input::failures::FailureSpec;
 
 /// Whether the bus floats freely or is held fixed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]

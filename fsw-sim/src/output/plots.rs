@@ -23,7 +23,7 @@ use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
 /// The embedded TrueType font (DejaVu Sans, see `assets/README.md` for its licence).
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Pixel size of every figure (width, height).
 pub const PLOT_SIZE: (u32, u32) = (1000, 560);

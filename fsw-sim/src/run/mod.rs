@@ -11,6 +11,10 @@
 //! command is held until the next tick (zero-order hold). The figures of merit are
 //! sampled at the base tick; the time series is written at the output rate.
 
+pub mod fault_metrics;
+pub mod metrics;
+pub mod summary;
+
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -18,160 +22,16 @@ use std::time::Instant;
 
 use anyhow::Context;
 use nalgebra::{UnitQuaternion, Vector3};
-use serde::Serialize;
-use vip_fsw::{ActuatorCommand, BaselineController, SensorFrame};
+use vip_fsw::SensorFrame;
 use vip_model::cmg::{CmgCluster, CmgState};
 use vip_model::dynamics::Evaluation;
 use vip_model::sensors::{Measurements, SensorSuite};
 use vip_model::{Inputs, Plant, PlantState};
 
-use crate::fsw_params::fsw_params;
-use crate::metrics::{Figures, Metrics};
-use crate::scenario::{ControllerKind, Scenario};
-
-/// The flight software as the host runs it: one controller of `vip-fsw`.
-pub trait Controller {
-    /// Sets the target attitude `q_inertial_from_target`.
-    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>);
-    /// One base tick.
-    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64>;
-    /// Fills strut health and the events of the last step into `out` (the caller has
-    /// set tick and mode). The default: every strut healthy, no events (the baseline).
-    fn telemetry(&mut self, out: &mut vip_msgs::TelemetryMsg) {
-        let _ = out;
-    }
-}
-
-impl Controller for BaselineController<f64> {
-    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>) {
-        BaselineController::set_target(self, q_inertial_from_target);
-    }
-
-    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64> {
-        BaselineController::step(self, frame)
-    }
-}
-
-/// The controller a scenario names (its `controller` key): a new controller is one
-/// arm here.
-pub fn controller(
-    kind: ControllerKind,
-    cfg: &vip_model::VipConfig,
-    settings: &crate::scenario::FaultAwareSettings,
-) -> anyhow::Result<Box<dyn Controller>> {
-    let params = fsw_params::<f64>(cfg);
-    let bad = |e: vip_fsw::ParamError| anyhow::anyhow!("flight software parameters: {e}");
-    Ok(match kind {
-        ControllerKind::Baseline => Box::new(BaselineController::new(&params).map_err(bad)?),
-        ControllerKind::FaultAware => Box::new(crate::fault_aware::HostFaultAware::new(cfg, settings)?),
-    })
-}
-
-/// The flight software seen from the plant: per base tick, the sensor frame and the
-/// ground's target attitude in, the command out. An error (a broken link) stops the
-/// run; the outputs written so far are marked incomplete.
-pub trait FswLink {
-    /// The command for `frame` (tick `frame.tick`).
-    fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>>;
-
-    /// The flight software's telemetry of the last exchange (mode, strut health, new
-    /// events), if the link carries it.
-    fn telemetry(&self) -> Option<&vip_msgs::TelemetryMsg> {
-        None
-    }
-
-    /// Extra figures for `summary.json` under `"realtime"` (none by default, so the
-    /// summary stays that of the single-process run).
-    fn realtime_summary(&self) -> Option<serde_json::Value> {
-        None
-    }
-}
-
-/// The flight software called directly, in the plant's process.
-pub struct InProcess {
-    fsw: Box<dyn Controller>,
-    target: UnitQuaternion<f64>,
-    telemetry: vip_msgs::TelemetryMsg,
-}
-
-impl InProcess {
-    /// The scenario's controller.
-    pub fn new(scn: &Scenario) -> anyhow::Result<Self> {
-        Ok(Self {
-            fsw: controller(scn.controller, &scn.config, &scn.fault_aware)?,
-            target: UnitQuaternion::identity(),
-            telemetry: vip_msgs::TelemetryMsg::default(),
-        })
-    }
-}
-
-impl FswLink for InProcess {
-    fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
-        if *target != self.target {
-            self.target = *target;
-            self.fsw.set_target(*target);
-        }
-        let cmd = self.fsw.step(frame);
-        self.telemetry = vip_msgs::TelemetryMsg { tick: frame.tick, mode: cmd.mode as u8, ..Default::default() };
-        self.fsw.telemetry(&mut self.telemetry);
-        Ok(cmd)
-    }
-
-    fn telemetry(&self) -> Option<&vip_msgs::TelemetryMsg> {
-        Some(&self.telemetry)
-    }
-}
-
-/// One failure as the summary lists it.
-#[derive(Debug, Clone, Serialize)]
-pub struct FailureRecord {
-    /// Strut id.
-    pub strut: u8,
-    /// `fractured` or `stuck`.
-    pub kind: &'static str,
-    /// Onset, s.
-    pub at: f64,
-}
-
-/// `summary.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// Scenario name (file stem).
-    pub scenario: String,
-    /// Configuration file.
-    pub config: String,
-    /// Number of struts.
-    pub n_struts: usize,
-    /// Strut fidelity.
-    pub strut_model: &'static str,
-    /// Controller.
-    pub controller: &'static str,
-    /// Noise seed.
-    pub seed: u64,
-    /// The failures.
-    pub failures: Vec<FailureRecord>,
-    /// Figures of merit (flattened).
-    #[serde(flatten)]
-    pub figures: Figures,
-    /// Simulated time reached, s.
-    pub sim_time_s: f64,
-    /// Wall-clock time of the run, s (not part of any determinism check).
-    pub wall_time_s: f64,
-    /// Simulated seconds per wall second.
-    pub speed_x_real_time: f64,
-    /// False if the run stopped early (see `error`).
-    pub complete: bool,
-    /// Why the run stopped early.
-    pub error: Option<String>,
-    /// One-sentence verdict.
-    pub verdict: String,
-    /// Detections, false alarms, end-stop contacts, lost axes (flattened).
-    #[serde(flatten)]
-    pub faults: crate::fault_metrics::FaultFigures,
-    /// Real-time software-in-the-loop runs only: latency, deadline misses, jitter.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub realtime: Option<serde_json::Value>,
-}
+use crate::input::scenario::Scenario;
+use crate::link::{FswLink, InProcess};
+use crate::run::metrics::Metrics;
+use summary::{FailureRecord, Summary, lost_axes_note, verdict};
 
 /// The time-series columns, in order (strut and gimbal columns expanded).
 pub fn columns(n_struts: usize) -> Vec<String> {
@@ -292,7 +152,7 @@ pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut p
     let mut rate_cmd = [0.0; 4];
     // Strut actuator forces, held like the gimbal rates (the fault-aware monitor's dither).
     let mut strut_cmd = [0.0; vip_model::consts::MAX_STRUTS];
-    let mut faults = crate::fault_metrics::FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz);
+    let mut faults = crate::run::fault_metrics::FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz);
     let mut band_sq = 0.0;
     let mut band_n = 0u32;
     let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
@@ -416,21 +276,6 @@ pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut p
     Ok(RunResult { summary })
 }
 
-/// What the verdict adds when the flight software reported lost axes.
-fn lost_axes_note(f: &crate::fault_metrics::FaultFigures) -> String {
-    if f.lost_axes.is_empty() {
-        return String::new();
-    }
-    let axes: Vec<String> =
-        f.lost_axes.iter().map(|l| format!("[{:.3}, {:.3}, {:.3}] (strut {})", l.axis[0], l.axis[1], l.axis[2], l.strut)).collect();
-    format!(
-        " Lost axis {}: its error reached {:.4} deg; the controllable axes hold {:.5} deg RMS over the last 20 %.",
-        axes.join(", "),
-        f.lost_axis_error_max_deg,
-        f.controllable_pointing_error_rms_deg
-    )
-}
-
 /// Loads on the up platform: CMG reaction torque plus rotor imbalance.
 fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState) -> Inputs {
     let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
@@ -481,29 +326,4 @@ fn format_row(
     push(jitter);
     row.pop();
     row.push('\n');
-}
-
-fn verdict(f: &Figures, error: Option<&str>, failures: &[vip_model::Failure]) -> String {
-    let what = if failures.is_empty() {
-        "nominal platform".to_string()
-    } else {
-        failures.iter().map(|f| format!("strut {} {} at {} s", f.strut, f.kind, f.at_s)).collect::<Vec<_>>().join(", ")
-    };
-    if let Some(e) = error {
-        return format!("{what}: the run stopped early ({e}); the attitude is not stabilised.");
-    }
-    match (f.stable, f.settling_time_s) {
-        (true, Some(ts)) => format!(
-            "{what}: attitude stabilised, settled to 0.01 deg at {ts:.1} s; residual {:.4} deg RMS, rotor-band torque on the bus {:.3e} N m RMS.",
-            f.pointing_error_rms_deg, f.rotor_band_torque_rms_nm
-        ),
-        (true, None) => format!(
-            "{what}: attitude bounded ({:.4} deg max over the last 20 %) but not within 0.01 deg at the end.",
-            f.pointing_error_max_deg
-        ),
-        (false, _) => format!(
-            "{what}: attitude NOT stabilised: error {:.3} deg max over the last 20 % of the run, or growing.",
-            f.pointing_error_max_deg
-        ),
-    }
 }

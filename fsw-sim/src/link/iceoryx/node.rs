@@ -3,7 +3,7 @@
 //! Opens the run's link, exchanges handshakes (and refuses a plant that disagrees),
 //! then answers every frame: a tick with the controller's command and telemetry, a
 //! probe with the count of replies sent, a stop by exiting. The controller is the one
-//! the scenario names ([`crate::sim::controller`]). It exits when its plant is gone
+//! the scenario names ([`crate::run::controller`]). It exits when its plant is gone
 //! (a child: its parent changed; external: the plant's process no longer exists).
 //!
 //! `--inject` (tests only) makes the node misbehave at one tick: drop, duplicate or
@@ -17,8 +17,8 @@ use anyhow::{Context, anyhow, bail};
 use nalgebra::UnitQuaternion;
 use vip_msgs::{ReplyMsg, TelemetryMsg, frame_kind, reply_kind, role};
 
-use super::link::{self, NodeEndpoint, Side, Wait};
-use super::{command_to_msg, handshake, handshake_mismatch, msg_to_frame};
+use super::services::{self as link, NodeEndpoint, Side, Wait};
+use crate::link::messages::{command_to_msg, handshake, handshake_mismatch, msg_to_frame};
 
 /// A fault the node injects (tests).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,7 +79,7 @@ pub const SPIN_AFTER: Duration = Duration::from_micros(300);
 /// Runs the node until the plant stops it.
 pub fn run(scenario: &Path, opts: &NodeOptions) -> anyhow::Result<()> {
     link::check_tag(&opts.tag)?;
-    let scn = crate::scenario::load_scenario(scenario)?;
+    let scn = crate::input::scenario::load_scenario(scenario)?;
     let parent = opts.child.then(std::os::unix::process::parent_id);
     // Dropped after the endpoint: the last one out (a plant that died) removes the run's files.
     let _sweep = link::PrefixSweep::new(&opts.tag)?;
@@ -105,7 +105,8 @@ pub fn run(scenario: &Path, opts: &NodeOptions) -> anyhow::Result<()> {
     let plant_pid = (!opts.child).then_some(theirs.pid);
     let mut alive = || plant_alive(parent, plant_pid);
 
-    let mut fsw = crate::sim::controller(scn.controller, &scn.config, &scn.fault_aware).context("the node's flight software")?;
+    let mut fsw =
+        crate::fsw::controllers::controller(scn.controller, &scn.config, &scn.fault_aware).context("the node's flight software")?;
     let mut target = UnitQuaternion::identity();
     let (mut rx_seq, mut tx_seq, mut overwritten) = (0u64, 0u64, 0u64);
     let mut previous: Option<ReplyMsg> = None;

@@ -64,7 +64,7 @@ use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::modes::{BusMode, modes};
-use crate::config::{ConfigFileError, TomlProblem, load_config};
+use crate::input::config::{ConfigFileError, TomlProblem, load_config};
 
 /// Output rate when `output_rate` is absent, Hz.
 pub const DEFAULT_OUTPUT_RATE_HZ: f64 = 100.0;

@@ -29,9 +29,10 @@ use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, FaultKind, SensorFrame};
 use vip_msgs::TelemetryMsg;
 
-use crate::fault_aware::HostFaultAware;
-use crate::scenario::{ControllerKind, Scenario};
-use crate::sim::{Controller, FswLink};
+use crate::fsw::controllers::Controller;
+use crate::fsw::controllers::HostFaultAware;
+use crate::input::scenario::{ControllerKind, Scenario};
+use crate::link::FswLink;
 
 /// The stream's magic bytes.
 pub const MAGIC: [u8; 4] = *b"VIPS";
@@ -170,9 +171,9 @@ impl FswLink for Recorder {
 /// `fsw-sim record`: runs `scenario`, writes the first `ticks` base ticks (all if
 /// `None`) to `out`.
 pub fn record(scenario: &Path, ticks: Option<u64>, out: &Path) -> anyhow::Result<()> {
-    let scn = crate::scenario::load_scenario(scenario)?;
+    let scn = crate::input::scenario::load_scenario(scenario)?;
     let mut rec = Recorder::new(&scn, ticks.unwrap_or(u64::MAX))?;
-    let result = crate::sim::run_with(&scn, None, &mut rec, |_| {})?;
+    let result = crate::run::run_with(&scn, None, &mut rec, |_| {})?;
     if let Some(e) = &result.summary.error {
         anyhow::bail!("{}: the run stopped early: {e}", scn.name);
     }

@@ -1,5 +1,5 @@
 //! The plant's side of the link: [`IoxLink`], the flight software of
-//! [`crate::sim::run_with`] reached over iceoryx2.
+//! [`crate::run::run_with`] reached over iceoryx2.
 //!
 //! **Lockstep.** Frame k is published, the plant waits for the reply to frame k (spin,
 //! then block on the event), steps, publishes frame k + 1. No reply within the reply
@@ -29,10 +29,11 @@ use serde_json::json;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
 use vip_msgs::{EventEntry, ReplyMsg, TelemetryMsg, frame_kind, reply_kind, role};
 
-use super::link::{self, PlantEndpoint, Side, Wait};
-use super::{NodeSpec, SilOptions, Timing, frame_to_msg, handshake, handshake_mismatch, msg_to_command};
-use crate::scenario::Scenario;
-use crate::sim::FswLink;
+use super::services::{self as link, PlantEndpoint, Side, Wait};
+use super::{NodeSpec, SilOptions, Timing};
+use crate::input::scenario::Scenario;
+use crate::link::FswLink;
+use crate::link::messages::{frame_to_msg, handshake, handshake_mismatch, msg_to_command};
 
 /// Upper edges of the release-jitter histogram's bins, us (the last bin is open).
 pub const JITTER_BINS_US: [u64; 10] = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000];

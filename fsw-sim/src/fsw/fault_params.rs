@@ -19,8 +19,8 @@ use vip_fsw::{FaultAwareParams, FractureGains, ReconfigTable};
 use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::mechanism::mechanism;
-use crate::fdi_params::fdi_params;
-use crate::fsw_params::fsw_params;
+use crate::fsw::fdi_params::fdi_params;
+use crate::fsw::fsw_params::fsw_params;
 
 /// Bandwidth of the mechanism hold, Hz.
 pub const MECHANISM_HOLD_HZ: f64 = 0.5;

@@ -7,8 +7,8 @@ use anyhow::Context;
 use vip_model::StrutModel;
 
 use crate::analysis::modes::{self, BusMode};
-use crate::config::load_config;
-use crate::failures::{FailureSpec, check_failures};
+use crate::input::config::load_config;
+use crate::input::failures::{FailureSpec, check_failures};
 
 /// The `--strut-model` argument.
 fn strut_model_arg(name: &str) -> anyhow::Result<StrutModel> {
@@ -58,7 +58,7 @@ pub fn modes(config: &Path, fail: &[FailureSpec], bus: BusMode, strut_model: &st
 
 /// `fsw-sim run`: runs the scenario, writes its outputs and report, prints the summary.
 pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
-    let scn = crate::scenario::load_scenario(scenario)?;
+    let scn = crate::input::scenario::load_scenario(scenario)?;
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(&scn.name));
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
@@ -67,9 +67,9 @@ pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_message(format!("{} ({} s)", scn.name, scn.duration_s));
-    let result = crate::sim::run(&scn, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
+    let result = crate::run::run(&scn, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
     bar.finish_and_clear();
-    crate::report::write_report(&dir)?;
+    crate::output::report::write_report(&dir)?;
     let s = &result.summary;
     let mut out = std::io::stdout().lock();
     writeln!(out, "{}", s.verdict)?;
@@ -104,8 +104,8 @@ pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
 /// `fsw-sim compare`: a table and overlaid plots of several runs.
 pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join("compare"));
-    crate::report::compare(dirs, &out)?;
-    let table = crate::report::compare_table(dirs)?;
+    crate::output::report::compare(dirs, &out)?;
+    let table = crate::output::report::compare_table(dirs)?;
     println!("{table}");
     println!("plots and compare.md in {}", out.display());
     Ok(())
@@ -115,14 +115,14 @@ pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Resul
 /// CMGs, sensors, flight software, figures of merit; no files), per strut model,
 /// median of `repeat` runs on one core.
 pub fn bench(scenario: &Path, repeat: usize) -> anyhow::Result<()> {
-    let mut scn = crate::scenario::load_scenario(scenario)?;
+    let mut scn = crate::input::scenario::load_scenario(scenario)?;
     let repeat = repeat.max(1);
     println!("{}: {} s simulated per run, step {} s, {} runs per strut model", scn.name, scn.duration_s, scn.step_s, repeat);
     for model in [StrutModel::Massless, StrutModel::TwoPiece] {
         scn.strut_model = model;
         let mut speeds = Vec::with_capacity(repeat);
         for _ in 0..repeat {
-            let r = crate::sim::run(&scn, None, |_| {})?;
+            let r = crate::run::run(&scn, None, |_| {})?;
             speeds.push(r.summary.speed_x_real_time);
         }
         speeds.sort_by(|a, b| a.total_cmp(b));
@@ -187,14 +187,14 @@ pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
     let freqs = linear::log_space(args.from_hz, args.to_hz, args.points);
     let points = linear::bode(&ss, input, output, &freqs)?;
     let (in_name, out_name) = (input.name(&cfg), output.name(&cfg));
-    let failures = crate::analysis::report::failure_label(&args.fail);
+    let failures = crate::analysis::study::failure_label(&args.fail);
     let dir = args.out.clone().unwrap_or_else(|| Path::new("out").join("bode"));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let label = format!("{failures}, bus {}", args.bus.name());
     let stem = format!("bode-{in_name}-to-{out_name}");
-    let curves = [crate::analysis::report::BodeCurve { label: label.clone(), points: points.clone() }];
+    let curves = [crate::analysis::study::BodeCurve { label: label.clone(), points: points.clone() }];
     let title = format!("{out_name} / {in_name} [{} / {}]", output.unit(), input.unit());
-    let written = crate::analysis::report::write_bode_plots(&dir, &stem, &title, &curves)?;
+    let written = crate::analysis::study::write_bode_plots(&dir, &stem, &title, &curves)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let obj = serde_json::json!({
@@ -238,7 +238,7 @@ pub fn margins(config: &Path, fail: &[FailureSpec], strut_model: &str, json: boo
         writeln!(out)?;
         return Ok(());
     }
-    writeln!(out, "{}", crate::analysis::report::margins_text(&r))?;
+    writeln!(out, "{}", crate::analysis::study::margins_text(&r))?;
     Ok(())
 }
 
@@ -247,7 +247,7 @@ pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<(
     let cfg = load_config(config)?;
     let model = strut_model_arg(strut_model)?;
     let name = config.file_name().map_or_else(|| config.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let study = crate::analysis::report::analyse(&cfg, &name, model, out)?;
+    let study = crate::analysis::study::analyse(&cfg, &name, model, out)?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "{:<14} {:<12} {:<9} {:>22}", "failures", "verdict", "regime", "phase margin x/y/z [deg]")?;
     for r in &study.margins {
@@ -255,7 +255,7 @@ pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<(
         writeln!(
             o,
             "{:<14} {:<12} {:<9} {:>22}",
-            crate::analysis::report::failure_label(&r.failures),
+            crate::analysis::study::failure_label(&r.failures),
             if r.stable { "stable" } else { "NOT stable" },
             r.regime,
             pm.join(" / ")
@@ -266,19 +266,19 @@ pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<(
 }
 
 /// `fsw-sim param-table`: the fault-aware controller's `f32` parameters of `config` as
-/// Rust source ([`crate::param_table`]), written to `out` or printed. The header names
+/// Rust source ([`crate::fsw::param_table`]), written to `out` or printed. The header names
 /// the configuration by the path as given (use a path relative to the workspace root).
 pub fn param_table(config: &Path, dither_amplitude_n: f64, out: Option<&Path>) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
     let config_name = config.display().to_string().replace('\\', "/");
     let out_name = out.map(|o| o.display().to_string().replace('\\', "/"));
-    let src = crate::param_table::TableSource {
+    let src = crate::fsw::param_table::TableSource {
         config_name: &config_name,
         config_text: &text,
         dither_amplitude_n,
         out_name: out_name.as_deref(),
     };
-    let code = crate::param_table::param_table(&src)?;
+    let code = crate::fsw::param_table::param_table(&src)?;
     match out {
         Some(path) => {
             std::fs::write(path, &code).with_context(|| format!("writing {}", path.display()))?;
@@ -292,9 +292,9 @@ pub fn param_table(config: &Path, dither_amplitude_n: f64, out: Option<&Path>) -
 /// `fsw-sim failure-table`: every single-strut failure of the scenario's platform at
 /// `onset_s`, run with the baseline and the fault-aware controller; a Markdown table.
 pub fn failure_table(scenario: &Path, onset_s: f64) -> anyhow::Result<()> {
-    use crate::scenario::ControllerKind;
+    use crate::input::scenario::ControllerKind;
     use vip_model::{Failure, FailureKind};
-    let base = crate::scenario::load_scenario(scenario)?;
+    let base = crate::input::scenario::load_scenario(scenario)?;
     if !(0.0..base.duration_s).contains(&onset_s) {
         anyhow::bail!("--onset {onset_s}: must lie in [0, {}) s, the scenario's duration", base.duration_s);
     }
@@ -323,7 +323,7 @@ pub fn failure_table(scenario: &Path, onset_s: f64) -> anyhow::Result<()> {
             let mut scn = base.clone();
             scn.controller = controller;
             scn.failures = case.into_iter().collect();
-            runs.push(crate::sim::run(&scn, None, |_| {})?.summary);
+            runs.push(crate::run::run(&scn, None, |_| {})?.summary);
         }
         let (b, a) = (&runs[0], &runs[1]);
         let label = case.map_or("none".to_string(), |f| format!("{} {}", f.kind.name(), f.strut));

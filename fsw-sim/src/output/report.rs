@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use serde_json::{Map, Value};
 
-use crate::plots::{self, LinePlot, Overlay, Timeseries};
+use crate::output::plots::{self, LinePlot, Overlay, Timeseries};
 
 /// Name of the time-series file in a run directory.
 pub const TIMESERIES_FILE: &str = "timeseries.csv";

@@ -3,7 +3,7 @@
 //! this process and a peer process it starts (`sil-bench --peer ...`).
 //!
 //! Three measurements per transport:
-//! - lockstep with the plant stepping: the scenario run through [`crate::sim::run_with`],
+//! - lockstep with the plant stepping: the scenario run through [`crate::run::run_with`],
 //!   the peer running the flight software; ticks per second;
 //! - lockstep ping-pong: frame out, reply back, nothing else; round trips per second;
 //! - real time: frames released at the base rate against the monotonic clock, the peer
@@ -27,10 +27,10 @@ use vip_fsw::{ActuatorCommand, SensorFrame};
 use vip_msgs::bytemuck::{self, Pod};
 use vip_msgs::{Handshake, ReplyMsg, SensorMsg, TelemetryMsg, frame_kind, reply_kind};
 
-use super::link::{self, Endpoint, NodeEndpoint, PlantEndpoint, SLICE, Side, Wait};
-use super::node::{GUARD, SPIN_AFTER};
-use super::{command_to_msg, frame_to_msg, msg_to_command, msg_to_frame};
-use crate::sim::FswLink;
+use crate::link::FswLink;
+use crate::link::iceoryx::node::{GUARD, SPIN_AFTER};
+use crate::link::iceoryx::services::{self as link, Endpoint, NodeEndpoint, PlantEndpoint, SLICE, Side, Wait};
+use crate::link::messages::{command_to_msg, frame_to_msg, msg_to_command, msg_to_frame};
 
 /// Arguments of `fsw-sim sil-bench`.
 #[derive(Debug, Clone, clap::Args)]
@@ -363,7 +363,7 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.peer {
         return peer(a, p);
     }
-    let scn = crate::scenario::load_scenario(&a.scenario)?;
+    let scn = crate::input::scenario::load_scenario(&a.scenario)?;
     let n_ticks = scn.n_steps() / scn.steps_per_fsw_tick() + 1;
     let period = Duration::from_secs_f64(1.0 / scn.config.controller.fdi_rate_hz);
     let deadline = Duration::from_micros(a.deadline_us);
@@ -387,10 +387,10 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn lockstep(a: &BenchArgs, scn: &crate::scenario::Scenario, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
+fn lockstep(a: &BenchArgs, scn: &crate::input::scenario::Scenario, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
     // The plant and flight software in one process, the reference.
     let started = Instant::now();
-    crate::sim::run(scn, None, |_| {})?;
+    crate::run::run(scn, None, |_| {})?;
     let single = n_ticks as f64 / started.elapsed().as_secs_f64();
     println!("\nlockstep with the plant stepping ({} ticks):\n", n_ticks);
     println!("| transport | wait | ticks/s | round trip median [us] | p99 [us] | max [us] |");
@@ -402,7 +402,7 @@ fn lockstep(a: &BenchArgs, scn: &crate::scenario::Scenario, n_ticks: u64, strate
             let started = Instant::now();
             let f = {
                 let mut link = UdsFsw { w: setup.wire.as_mut(), seq: 0, spin: st.spin, rtt_ns: Vec::with_capacity(n_ticks as usize) };
-                let r = crate::sim::run_with(scn, None, &mut link, |_| {})?;
+                let r = crate::run::run_with(scn, None, &mut link, |_| {})?;
                 if let Some(e) = r.summary.error {
                     bail!("lockstep run over {}: {e}", name(t));
                 }
@@ -463,8 +463,8 @@ fn name(t: Transport) -> &'static str {
 fn peer(a: &BenchArgs, transport: &str) -> anyhow::Result<()> {
     let parent = std::os::unix::process::parent_id();
     let mut fsw = if a.fsw {
-        let scn = crate::scenario::load_scenario(&a.scenario)?;
-        Some((crate::sim::controller(scn.controller, &scn.config, &scn.fault_aware)?, UnitQuaternion::identity()))
+        let scn = crate::input::scenario::load_scenario(&a.scenario)?;
+        Some((crate::fsw::controllers::controller(scn.controller, &scn.config, &scn.fault_aware)?, UnitQuaternion::identity()))
     } else {
         None
     };

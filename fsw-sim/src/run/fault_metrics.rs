@@ -24,7 +24,7 @@ use vip_model::{Failure, StrutModel, VipConfig};
 use vip_msgs::TelemetryMsg;
 
 use crate::analysis::mechanism::mechanism;
-use crate::metrics::WINDOW_FRACTION;
+use crate::run::metrics::WINDOW_FRACTION;
 
 /// One detection.
 #[derive(Debug, Clone, Serialize)]

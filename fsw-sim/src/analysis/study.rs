@@ -19,8 +19,8 @@ use vip_model::{FailureKind, StrutModel, VipConfig};
 use crate::analysis::linear::{self, BodePoint, Input, LinearOptions, Output, StateSpace};
 use crate::analysis::margins::{self, MarginOptions, MarginResult};
 use crate::analysis::modes::{self, BusMode, ModalResult};
-use crate::failures::FailureSpec;
-use crate::plots::{LinePlot, Series};
+use crate::input::failures::FailureSpec;
+use crate::output::plots::{LinePlot, Series};
 
 /// One labelled curve of a Bode diagram.
 #[derive(Debug, Clone)]

@@ -1,6 +1,6 @@
 //! The fault-aware controller's parameters as Rust source, for an onboard build that
 //! has no configuration reader: `fsw-sim param-table CONFIG` computes
-//! [`fault_aware_params::<f32>`](crate::fault_params::fault_aware_params) on the host
+//! [`fault_aware_params::<f32>`](crate::fsw::fault_params::fault_aware_params) on the host
 //! and writes a function `pub fn params() -> vip_fsw::FaultAwareParams<f32>` that
 //! builds the same struct from literals.
 //!
@@ -23,8 +23,8 @@ use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, StrutFdiParams};
 use vip_fsw::{CmgParams, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};
 
-use crate::config::parse_config;
-use crate::fault_params::fault_aware_params;
+use crate::fsw::fault_params::fault_aware_params;
+use crate::input::config::parse_config;
 
 /// Line width the generated file is laid out for (the workspace's rustfmt `max_width`).
 pub const MAX_WIDTH: usize = 140;

@@ -1,0 +1,4 @@
+//! The `fsw-sim` commands.
+
+pub mod commands;
+pub mod sil;

@@ -1,0 +1,161 @@
+//! `fsw-sim sil` and `fsw-sim node`: a scenario with the flight software in a second
+//! process over iceoryx2.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+
+use crate::link::iceoryx::{NodeSpec, SilOptions, Timing, node, plant};
+
+/// `fsw-sim sil`: runs the scenario with the flight software in a node process, writes
+/// the outputs of `fsw-sim run` plus `sil.json` (and, in real time, the timing figures
+/// in `summary.json` and the report).
+pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Result<()> {
+    let scn = crate::input::scenario::load_scenario(scenario)?;
+    let dir = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(format!("{}-sil", scn.name)));
+    let mut link = plant::IoxLink::connect(&scn, scenario, opts)?;
+    // Until the run ends, the directory says it is incomplete (even if this process is
+    // killed): no summary.json of an earlier run, and a sil.json saying so.
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let _ = std::fs::remove_file(dir.join("summary.json"));
+    std::fs::write(dir.join("sil.json"), "{ \"complete\": false, \"state\": \"running, or the plant was killed\" }\n")
+        .with_context(|| format!("writing {}", dir.join("sil.json").display()))?;
+    let mode = if opts.realtime { "real time" } else { "lockstep" };
+    eprintln!("sil: {} ({mode}), flight software in {}", scn.name, link.peer_description());
+    let result = crate::run::run_with(&scn, Some(&dir), &mut link, |_| {});
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            link.abort();
+            return Err(e);
+        }
+    };
+    let s = &result.summary;
+    // The run's outputs are complete once the loop is; a node that then fails to stop
+    // cleanly is reported in sil.json and by the exit status.
+    let stop_error = if s.error.is_none() {
+        link.stop().err()
+    } else {
+        link.abort();
+        None
+    };
+    let mut stats = link.stats_json(s.error.is_none());
+    if let Some(e) = &stop_error {
+        stats["stop_error"] = serde_json::Value::String(format!("{e:#}"));
+    }
+    let path = dir.join("sil.json");
+    let mut f = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+    serde_json::to_writer_pretty(&mut f, &stats)?;
+    writeln!(f)?;
+    crate::output::report::write_report(&dir)?;
+    append_report(&dir, &link.report_section())?;
+    let mut o = std::io::stdout().lock();
+    writeln!(o, "{}", s.verdict)?;
+    writeln!(o, "{}", link.one_line())?;
+    writeln!(o, "outputs in {}", dir.display())?;
+    if let Some(e) = stop_error {
+        return Err(e.context("the run is complete, but the node did not stop cleanly"));
+    }
+    if let Some(e) = &s.error {
+        anyhow::bail!(
+            "the run stopped at t = {:.3} s: {e} (partial outputs in {}, marked \"complete\": false)",
+            s.sim_time_s,
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn append_report(dir: &Path, section: &str) -> anyhow::Result<()> {
+    let path = dir.join("report.md");
+    let mut f = std::fs::OpenOptions::new().append(true).open(&path).with_context(|| format!("opening {}", path.display()))?;
+    f.write_all(section.as_bytes())?;
+    Ok(())
+}
+
+/// Arguments of `fsw-sim sil`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SilArgs {
+    /// Scenario file (e.g. scenarios/nominal.toml).
+    pub scenario: PathBuf,
+    /// Output directory (default: `out/<scenario name>-sil`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Pace the plant at the base tick rate against the monotonic clock (default: lockstep).
+    #[arg(long)]
+    pub realtime: bool,
+    /// `child`: the plant starts the node; `external`: it prints the command and waits for
+    /// a node started by hand (`fsw-sim node ...`).
+    #[arg(long, value_parser = ["child", "external"], default_value = "child")]
+    pub node: String,
+    /// Real time: the node must answer within this after each frame's release, us.
+    #[arg(long, default_value_t = 500)]
+    pub deadline_us: u64,
+    /// Reply timeout, ms: lockstep probes the node after it and gives the probe as long
+    /// again; real time calls twice it without any reply a hang.
+    #[arg(long, default_value_t = 500)]
+    pub timeout_ms: u64,
+    /// How long either side polls before it blocks, us.
+    #[arg(long, default_value_t = 50)]
+    pub spin_us: u64,
+    /// How long to wait for the node's handshake, s (default 20 for a child, 600 for an external node).
+    #[arg(long)]
+    pub connect_timeout_s: Option<u64>,
+    /// The run's link tag (default: a fresh one).
+    #[arg(long, hide = true)]
+    pub tag: Option<String>,
+    /// An extra argument for the child node (tests: `--node-arg=--inject --node-arg=drop:5`).
+    #[arg(long = "node-arg", hide = true, allow_hyphen_values = true)]
+    pub node_args: Vec<String>,
+    /// The node executable (default: this one).
+    #[arg(long, hide = true)]
+    pub node_exe: Option<PathBuf>,
+}
+
+/// Arguments of `fsw-sim node`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct NodeArgs {
+    /// The scenario the plant runs (its configuration and controller).
+    pub scenario: PathBuf,
+    /// The link tag the plant printed.
+    #[arg(long)]
+    pub link: String,
+    /// How long to poll for the next frame before blocking, us.
+    #[arg(long, default_value_t = 50)]
+    pub spin_us: u64,
+    /// Started by the plant: exit when the parent process goes.
+    #[arg(long, hide = true)]
+    pub child: bool,
+    /// Fault injection for tests: drop:K, dup:K, reorder:K, hang:K, die:K, bad-version, bad-hash.
+    #[arg(long, hide = true)]
+    pub inject: Option<node::Inject>,
+}
+
+/// `fsw-sim sil` from its arguments.
+pub fn sil_command(a: &SilArgs) -> anyhow::Result<()> {
+    let external = a.node == "external";
+    let node = if external {
+        NodeSpec::External
+    } else {
+        let exe = match &a.node_exe {
+            Some(p) => p.clone(),
+            None => std::env::current_exe().context("locating this executable to start the node")?,
+        };
+        NodeSpec::Child { exe, args: a.node_args.iter().cloned().chain(["--spin-us".to_string(), a.spin_us.to_string()]).collect() }
+    };
+    let timing = Timing {
+        reply_timeout: Duration::from_millis(a.timeout_ms.max(1)),
+        spin: Duration::from_micros(a.spin_us),
+        connect_timeout: Duration::from_secs(a.connect_timeout_s.unwrap_or(if external { 600 } else { 20 })),
+    };
+    let opts = SilOptions { realtime: a.realtime, deadline: Duration::from_micros(a.deadline_us.max(1)), timing, node, tag: a.tag.clone() };
+    sil(&a.scenario, a.out.as_deref(), &opts)
+}
+
+/// `fsw-sim node` from its arguments.
+pub fn node_command(a: &NodeArgs) -> anyhow::Result<()> {
+    let opts = node::NodeOptions { tag: a.link.clone(), child: a.child, inject: a.inject, spin: Duration::from_micros(a.spin_us) };
+    node::run(&a.scenario, &opts)
+}

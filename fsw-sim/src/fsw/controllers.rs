@@ -1,0 +1,112 @@
+//! The flight software as the host runs it: the [`Controller`] trait over the
+//! controllers of `vip-fsw`, the factory for the one a scenario names, and the
+//! fault-aware controller's strut health and event log turned into the link's telemetry.
+
+use nalgebra::UnitQuaternion;
+use vip_fsw::events::Event;
+use vip_fsw::{ActuatorCommand, BaselineController, FaultAwareController, SensorFrame, StrutDecision};
+use vip_model::VipConfig;
+use vip_msgs::{EVENT_CAPACITY, EventEntry, TelemetryMsg, health};
+
+use crate::fsw::fault_params::fault_aware_params;
+use crate::fsw::fsw_params::fsw_params;
+use crate::input::scenario::{ControllerKind, FaultAwareSettings};
+
+/// The flight software as the host runs it: one controller of `vip-fsw`.
+pub trait Controller {
+    /// Sets the target attitude `q_inertial_from_target`.
+    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>);
+    /// One base tick.
+    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64>;
+    /// Fills strut health and the events of the last step into `out` (the caller has
+    /// set tick and mode). The default: every strut healthy, no events (the baseline).
+    fn telemetry(&mut self, out: &mut vip_msgs::TelemetryMsg) {
+        let _ = out;
+    }
+}
+
+impl Controller for BaselineController<f64> {
+    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>) {
+        BaselineController::set_target(self, q_inertial_from_target);
+    }
+
+    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64> {
+        BaselineController::step(self, frame)
+    }
+}
+
+/// The controller a scenario names (its `controller` key): a new controller is one
+/// arm here.
+pub fn controller(
+    kind: ControllerKind,
+    cfg: &vip_model::VipConfig,
+    settings: &crate::input::scenario::FaultAwareSettings,
+) -> anyhow::Result<Box<dyn Controller>> {
+    let params = fsw_params::<f64>(cfg);
+    let bad = |e: vip_fsw::ParamError| anyhow::anyhow!("flight software parameters: {e}");
+    Ok(match kind {
+        ControllerKind::Baseline => Box::new(BaselineController::new(&params).map_err(bad)?),
+        ControllerKind::FaultAware => Box::new(crate::fsw::controllers::HostFaultAware::new(cfg, settings)?),
+    })
+}
+
+/// The flight software seen from the plant: per base tick, the sensor frame and the
+/// ground's target attitude in, the command out. An error (a broken link) stops the
+
+/// Entries of the controller's event log (a tick produces at most a few; telemetry
+/// drains up to [`EVENT_CAPACITY`] a tick).
+pub const EVENT_LOG_CAPACITY: usize = 64;
+
+/// The host's fault-aware controller.
+pub struct HostFaultAware {
+    fsw: FaultAwareController<f64, EVENT_LOG_CAPACITY>,
+}
+
+impl HostFaultAware {
+    /// The controller for `cfg` with `settings`.
+    pub fn new(cfg: &VipConfig, settings: &FaultAwareSettings) -> anyhow::Result<Self> {
+        let params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
+        Ok(Self { fsw: FaultAwareController::new(&params).map_err(|e| anyhow::anyhow!("fault-aware flight software: {e}"))? })
+    }
+
+    /// The controller.
+    pub fn inner(&self) -> &FaultAwareController<f64, EVENT_LOG_CAPACITY> {
+        &self.fsw
+    }
+}
+
+/// An event of the log as the link carries it.
+pub fn event_entry(e: &Event<f64>) -> EventEntry {
+    EventEntry { tick: e.tick, values: e.values, code: u16::from(e.code.code()), severity: e.severity as u8, strut: e.strut, _pad: [0; 4] }
+}
+
+/// The strut health code of a decision.
+pub fn health_code(d: StrutDecision) -> u8 {
+    match d {
+        StrutDecision::Healthy | StrutDecision::SensorFault => health::HEALTHY,
+        StrutDecision::Suspect => health::SUSPECT,
+        StrutDecision::Fractured => health::FRACTURED,
+        StrutDecision::Stuck => health::STUCK,
+    }
+}
+
+impl Controller for HostFaultAware {
+    fn set_target(&mut self, q_inertial_from_target: UnitQuaternion<f64>) {
+        self.fsw.set_target(q_inertial_from_target);
+    }
+
+    fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64> {
+        self.fsw.step(frame)
+    }
+
+    fn telemetry(&mut self, out: &mut TelemetryMsg) {
+        for (slot, d) in out.strut_health.iter_mut().zip(self.fsw.fdi().decisions()) {
+            *slot = health_code(d);
+        }
+        let mut buf = [Event::blank(); EVENT_CAPACITY];
+        let n = self.fsw.drain_events(&mut buf);
+        for e in buf.iter().take(n) {
+            let _ = out.push_event(event_entry(e));
+        }
+    }
+}

@@ -1,0 +1,63 @@
+//! Software in the loop over iceoryx2: the plant and the flight software in two
+//! processes, linked by shared memory (`docs/sil.md`).
+//!
+//! ```text
+//!   services.rs  the iceoryx2 services of one run (per-run prefix), spin-then-block waits
+//!   plant.rs     the plant's side: an `FswLink` over iceoryx2 (lockstep or real time),
+//!                the node child process, link-fault detection, timing figures
+//!   node.rs      the flight-software node; fault injection for tests
+//! ```
+
+pub mod node;
+pub mod plant;
+pub mod services;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Timeouts and waits of the link.
+#[derive(Debug, Clone, Copy)]
+pub struct Timing {
+    /// Lockstep: how long the plant waits for a reply before it probes the node; the
+    /// probe gets as long again. Real time: how long without any reply is a hang.
+    pub reply_timeout: Duration,
+    /// How long each side polls before it blocks on the event.
+    pub spin: Duration,
+    /// How long the plant waits for the node's handshake.
+    pub connect_timeout: Duration,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self { reply_timeout: Duration::from_millis(500), spin: Duration::from_micros(50), connect_timeout: Duration::from_secs(20) }
+    }
+}
+
+/// Where the node comes from.
+#[derive(Debug, Clone)]
+pub enum NodeSpec {
+    /// The plant starts `exe node ...` as its child, with these extra arguments.
+    Child {
+        /// The `fsw-sim` executable.
+        exe: PathBuf,
+        /// Extra arguments (fault injection in tests).
+        args: Vec<String>,
+    },
+    /// Started by hand; the plant prints the command and waits.
+    External,
+}
+
+/// Options of `fsw-sim sil`.
+#[derive(Debug, Clone)]
+pub struct SilOptions {
+    /// Real-time pacing instead of lockstep.
+    pub realtime: bool,
+    /// Real time: the node must answer within this after the frame's release.
+    pub deadline: Duration,
+    /// Timeouts and waits.
+    pub timing: Timing,
+    /// The node.
+    pub node: NodeSpec,
+    /// Run tag (default: a fresh one).
+    pub tag: Option<String>,
+}

@@ -1,0 +1,4 @@
+//! What a run leaves behind for people: plots, the run report, comparisons of runs.
+
+pub mod plots;
+pub mod report;
