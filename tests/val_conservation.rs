@@ -59,7 +59,7 @@ fn val_momentum_conserved_two_piece() {
 /// modal analysis.
 fn omega_max(model: StrutModel) -> f64 {
     let cfg = without_dissipation(reference());
-    let r = fsw_sim::analysis::modes::modes(&cfg, model, &[], fsw_sim::analysis::modes::BusMode::Free).unwrap();
+    let r = fsw_sim::analysis::modes::modes(&cfg, model, &[], fsw_sim::analysis::options::BusMode::Free).unwrap();
     r.modes.last().unwrap().frequency_hz * 2.0 * std::f64::consts::PI
 }
 

@@ -3,8 +3,9 @@
 
 use std::f64::consts::PI;
 
-use fsw_sim::analysis::linear::{self, Input, LinearOptions, Output, StateSpace};
-use fsw_sim::analysis::modes::{self, BusMode};
+use fsw_sim::analysis::linear::{self, Input, Output, StateSpace};
+use fsw_sim::analysis::modes;
+use fsw_sim::analysis::options::{BusMode, LinearOptions};
 use fsw_sim::fsw::fsw_params::total_inertia_kg_m2;
 use fsw_sim::input::failures::FailureSpec;
 use nalgebra::Complex;

@@ -1,6 +1,7 @@
 //! The margins verdicts against closed-loop nonlinear runs of the same cases.
 
 use fsw_sim::analysis::margins::{self, MarginOptions};
+use fsw_sim::fsw::fsw_params::fsw_params;
 use fsw_sim::input::failures::FailureSpec;
 use fsw_sim::input::scenario::load_scenario;
 use fsw_sim::output::plots::Timeseries;
@@ -20,7 +21,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
     let dir = std::env::temp_dir().join(format!("vip-margins-{}", std::process::id()));
     let mut disagreements = Vec::new();
     for set in margins::single_failure_sets(&cfg) {
-        let verdict = margins::margins(&cfg, &set, &MarginOptions::default()).unwrap();
+        let verdict = margins::margins(&cfg, &fsw_params(&cfg), &set, &MarginOptions::default()).unwrap();
         let mut scn = base.clone();
         scn.duration_s = 60.0;
         scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
@@ -62,7 +63,8 @@ fn val_margins_verdicts_match_nonlinear_runs() {
 #[test]
 fn margins_json_shape() {
     let cfg = reference();
-    let r = margins::margins(&cfg, &[FailureSpec { strut: 2, kind: FailureKind::Stuck }], &MarginOptions::default()).unwrap();
+    let r = margins::margins(&cfg, &fsw_params(&cfg), &[FailureSpec { strut: 2, kind: FailureKind::Stuck }], &MarginOptions::default())
+        .unwrap();
     let v = serde_json::to_value(&r).unwrap();
     assert_eq!(v["failures"][0]["strut"], 2);
     assert_eq!(v["failures"][0]["kind"], "stuck");
@@ -84,7 +86,7 @@ fn margins_json_shape() {
 #[test]
 fn nominal_loop_is_the_rigid_design() {
     let cfg = reference();
-    let r = margins::margins(&cfg, &[], &MarginOptions::default()).unwrap();
+    let r = margins::margins(&cfg, &fsw_params(&cfg), &[], &MarginOptions::default()).unwrap();
     let wn = 2.0 * std::f64::consts::PI * cfg.controller.bandwidth_hz;
     let z = cfg.controller.damping_ratio;
     // |L| = 1 for L = (w_n^2 + 2 zeta w_n s)/s^2: w^4 = w_n^4 + 4 zeta^2 w_n^2 w^2.
@@ -110,8 +112,8 @@ fn far_end_stops_are_not_a_stable_case() {
     let mut cfg = reference();
     cfg.struts[0].params.stroke_limit_m = 0.25;
     let fractured = [FailureSpec { strut: 1, kind: FailureKind::Fractured }];
-    let r = margins::margins(&cfg, &fractured, &MarginOptions::default()).unwrap();
+    let r = margins::margins(&cfg, &fsw_params(&cfg), &fractured, &MarginOptions::default()).unwrap();
     assert!(!r.stable && r.regime == "beyond-linear", "{} {}", r.stable, r.regime);
-    let r = margins::margins(&reference(), &fractured, &MarginOptions::default()).unwrap();
+    let r = margins::margins(&reference(), &fsw_params(&reference()), &fractured, &MarginOptions::default()).unwrap();
     assert!(r.stable && r.regime == "end-stop");
 }

@@ -14,7 +14,8 @@
 //! 3. Free vibration of the nonlinear model started in one mode shape oscillates at
 //!    that mode's frequency and stays in it.
 
-use fsw_sim::analysis::modes::{self, BusMode};
+use fsw_sim::analysis::modes;
+use fsw_sim::analysis::options::BusMode;
 use fsw_sim::input::failures::FailureSpec;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 use vip_model::{FailureKind, Inputs, Plant, StrutModel, VipConfig};

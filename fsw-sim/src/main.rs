@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use fsw_sim::analysis::modes::BusMode;
+use fsw_sim::analysis::options::BusMode;
 use fsw_sim::input::failures::FailureSpec;
 
 /// Simulator and analyses of a satellite whose CMGs sit on a Stewart vibration

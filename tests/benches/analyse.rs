@@ -9,29 +9,33 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fsw_sim::analysis::linear::{self, Input, LinearOptions, Output};
+use fsw_sim::analysis::linear::{self, Input, Output};
 use fsw_sim::analysis::margins::{self, MarginOptions};
-use fsw_sim::analysis::modes::BusMode;
-use fsw_sim::analysis::study::analyse;
+use fsw_sim::analysis::options::{BusMode, LinearOptions};
+use fsw_sim::analysis::study::study;
+use fsw_sim::fsw::fsw_params::fsw_params;
 use fsw_sim::input::failures::FailureSpec;
+use fsw_sim::output::study::write_study;
 use vip_model::{FailureKind, StrutModel};
 use vip_tests::reference;
 
 fn bench(c: &mut Criterion) {
     let cfg = reference();
+    let params = fsw_params(&cfg);
     let out = std::env::temp_dir().join(format!("vip-analyse-bench-{}", std::process::id()));
+    let analyse = |model: StrutModel| {
+        let s = study(&cfg, &params, model).unwrap();
+        write_study(&s, &cfg, "vip-reference.toml", &out).unwrap();
+        s
+    };
     let mut g = c.benchmark_group("analyse");
     g.sample_size(10);
-    g.bench_function("whole study, massless", |b| {
-        b.iter(|| black_box(analyse(&cfg, "vip-reference.toml", StrutModel::Massless, &out).unwrap()))
-    });
-    g.bench_function("whole study, two-piece", |b| {
-        b.iter(|| black_box(analyse(&cfg, "vip-reference.toml", StrutModel::TwoPiece, &out).unwrap()))
-    });
+    g.bench_function("whole study, massless", |b| b.iter(|| black_box(analyse(StrutModel::Massless))));
+    g.bench_function("whole study, two-piece", |b| b.iter(|| black_box(analyse(StrutModel::TwoPiece))));
     g.finish();
     let fractured = [FailureSpec { strut: 1, kind: FailureKind::Fractured }];
     c.bench_function("margins fractured:1 (both regimes)", |b| {
-        b.iter(|| black_box(margins::margins(&cfg, &fractured, &MarginOptions::default()).unwrap()))
+        b.iter(|| black_box(margins::margins(&cfg, &params, &fractured, &MarginOptions::default()).unwrap()))
     });
     c.bench_function("bode torque-y to bus-torque-y, 200 points", |b| {
         let freqs = linear::log_space(0.01, 1000.0, 200);

@@ -33,15 +33,16 @@
 //! bus frame); `strut-N-length` (m, change from the natural length) and `strut-N-force`
 //! (N, tension positive; a stuck strut's is its constraint force).
 
+use anyhow::Context;
 use nalgebra::{Complex, DMatrix, DVector, SymmetricEigen};
+use vip_model::VipConfig;
 use vip_model::consts::NV;
 use vip_model::dynamics::{Inputs, PlantModel};
-use vip_model::failure::StrutStatus;
+use vip_model::failure::{FailureKind, StrutStatus};
 use vip_model::linearise::{FD_STEP, displaced, linearise};
 use vip_model::state::{GenVec, PlantState};
-use vip_model::{StrutModel, VipConfig};
 
-use crate::analysis::modes::BusMode;
+use crate::analysis::options::{BusMode, LinearOptions};
 use crate::input::failures::FailureSpec;
 
 /// How much heavier the held bus is than the real one.
@@ -169,28 +170,6 @@ impl Output {
     }
 }
 
-/// What to linearise.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinearOptions {
-    /// Strut fidelity.
-    pub strut_model: StrutModel,
-    /// Bus free-floating or held.
-    pub bus: BusMode,
-    /// Eliminate the translation of the system's centre of mass (free bus only).
-    pub fix_centre_of_mass: bool,
-    /// Fractured struts (ids) whose end stop is taken as engaged: the strut then acts
-    /// as a spring and damper of the end stop's stiffness and damping (a platform
-    /// pressed against a stop, linearised on the contact).
-    pub stops_engaged: Vec<u8>,
-}
-
-impl LinearOptions {
-    /// Free or held bus, nothing else.
-    pub fn new(strut_model: StrutModel, bus: BusMode) -> Self {
-        Self { strut_model, bus, fix_centre_of_mass: false, stops_engaged: Vec::new() }
-    }
-}
-
 /// The linear model of one configuration.
 #[derive(Debug, Clone)]
 pub struct StateSpace {
@@ -248,7 +227,7 @@ fn setup(cfg: &VipConfig, failures: &[FailureSpec], opts: &LinearOptions) -> any
         cfg.bus.mass_kg *= HELD_BUS_FACTOR;
         cfg.bus.inertia_kg_m2 *= HELD_BUS_FACTOR;
     }
-    let mut status = crate::analysis::modes::reference_status(&cfg, failures);
+    let mut status = reference_status(&cfg, failures);
     for id in &opts.stops_engaged {
         let i = cfg.struts.iter().position(|s| s.id == *id).ok_or_else(|| anyhow::anyhow!("strut {id} does not exist"))?;
         if status[i] != StrutStatus::Fractured {
@@ -262,6 +241,18 @@ fn setup(cfg: &VipConfig, failures: &[FailureSpec], opts: &LinearOptions) -> any
     let model = PlantModel::new(&cfg, opts.strut_model, vip_model::constraint::Baumgarte::for_step(5e-4));
     let reference = model.reference_state();
     Ok(Setup { model, status, reference })
+}
+
+/// Strut conditions at the reference pose for a failure set.
+pub fn reference_status(cfg: &VipConfig, failures: &[FailureSpec]) -> Vec<StrutStatus> {
+    cfg.struts
+        .iter()
+        .map(|s| match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
+            None => StrutStatus::Healthy,
+            Some(FailureKind::Fractured) => StrutStatus::Fractured,
+            Some(FailureKind::Stuck) => StrutStatus::Stuck { length_m: cfg.natural_length_m(s) },
+        })
+        .collect()
 }
 
 /// Orthonormal basis of the null space of the rows (each of length n).
@@ -306,7 +297,7 @@ pub struct Reduced {
 }
 
 fn reduce(s: &Setup, opts: &LinearOptions) -> anyhow::Result<Reduced> {
-    let lin = linearise(&s.model, &s.status, &s.reference).map_err(|e| anyhow::anyhow!("linearisation failed: {e}"))?;
+    let lin = linearise(&s.model, &s.status, &s.reference).context("linearisation failed")?;
     let n_keep = match opts.bus {
         BusMode::Free => NV,
         BusMode::Fixed => 6,
@@ -356,7 +347,7 @@ fn inputs_for(channel: Input, amount: f64) -> Inputs {
 
 /// The output values of a state under inputs.
 fn outputs_at(s: &Setup, state: &PlantState, w: &Inputs, outputs: &[Output]) -> anyhow::Result<DVector<f64>> {
-    let e = s.model.evaluate(state, &s.status, w).map_err(|e| anyhow::anyhow!("evaluation failed: {e}"))?;
+    let e = s.model.evaluate(state, &s.status, w).context("evaluation failed")?;
     let bus_rot = (s.reference.bus.unit_attitude().inverse() * state.bus.unit_attitude()).scaled_axis();
     Ok(DVector::from_iterator(
         outputs.len(),
@@ -385,7 +376,7 @@ pub fn state_space(cfg: &VipConfig, failures: &[FailureSpec], opts: &LinearOptio
     let mut d = DMatrix::<f64>::zeros(p_out, m_in);
     for (j, ch) in inputs.iter().enumerate() {
         let (wp, wm) = (inputs_for(*ch, INPUT_STEP), inputs_for(*ch, -INPUT_STEP));
-        let q = |w: &Inputs| s.model.generalised_forces(&s.reference, &s.status, w).map_err(|e| anyhow::anyhow!("{e}"));
+        let q = |w: &Inputs| -> anyhow::Result<GenVec> { Ok(s.model.generalised_forces(&s.reference, &s.status, w)?) };
         bq.set_column(j, &((q(&wp)? - q(&wm)?) / (2.0 * INPUT_STEP)));
         let y = (outputs_at(&s, &s.reference, &wp, &outputs)? - outputs_at(&s, &s.reference, &wm, &outputs)?) / (2.0 * INPUT_STEP);
         d.set_column(j, &y);

@@ -12,7 +12,10 @@
 //!   T(s) = G_a(s) u(s),  G_a = G_zoh(s) / (tau_g s + 1),  G_zoh = (1 - e^{-s T_a}) / (s T_a)
 //! ```
 //!
-//! with the gimbal-rate servo's lag `tau_g` and the zero-order hold of the attitude rate
+//! with the gains `K_p`, `K_d` (N m/rad, N m s/rad) that `vip_fsw`'s `PdGains::design`
+//! makes of the flight-software parameters the caller passes (for the shipped controller,
+//! `fsw::fsw_params::fsw_params(cfg)`, which the caller builds), the gimbal-rate
+//! servo's lag `tau_g` and the zero-order hold of the attitude rate
 //! `1 / T_a`; the estimator passes true motion without lag (complementary filter) and the
 //! 1 kHz sensors add 0.5 ms, neglected. With `G(s) = G_a (K_p/2 P_theta + K_d P_w)` (3 x 3)
 //! the loop is `T = -G T`:
@@ -35,13 +38,13 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
+use vip_fsw::FswParams;
 use vip_fsw::controller::PdGains;
 use vip_model::failure::FailureKind;
 use vip_model::{StrutModel, VipConfig};
 
-use crate::analysis::linear::{self, Input, LinearOptions, Output, StateSpace, log_space, state_space, unwrap};
-use crate::analysis::modes::BusMode;
-use crate::fsw::fsw_params::fsw_params;
+use crate::analysis::linear::{self, Input, Output, StateSpace, log_space, state_space, unwrap};
+use crate::analysis::options::{BusMode, LinearOptions};
 use crate::input::failures::FailureSpec;
 
 /// A pole this close to zero (rad/s) is a zero pole (rigid-body or mechanism): the
@@ -162,8 +165,8 @@ struct LoopConstants {
     hold_s: f64,
 }
 
-fn constants(cfg: &VipConfig) -> LoopConstants {
-    let g = PdGains::design(&fsw_params::<f64>(cfg));
+fn constants(cfg: &VipConfig, params: &FswParams<f64>) -> LoopConstants {
+    let g = PdGains::design(params);
     LoopConstants {
         kp_half: [0.5 * g.kp_nm.x, 0.5 * g.kp_nm.y, 0.5 * g.kp_nm.z],
         kd: [g.kd_nms.x, g.kd_nms.y, g.kd_nms.z],
@@ -309,19 +312,19 @@ fn loops(ss: &StateSpace, k: &LoopConstants, freqs: &[f64]) -> anyhow::Result<Ve
         .collect()
 }
 
-/// The per-axis loop transfer functions (loop at a time) at each frequency.
-pub fn loop_response(ss: &StateSpace, cfg: &VipConfig, freqs: &[f64]) -> anyhow::Result<Vec<[Complex<f64>; 3]>> {
-    Ok(loops(ss, &constants(cfg), freqs)?.into_iter().map(|(l, _)| l).collect())
+/// The per-axis loop transfer functions (loop at a time) at each frequency, with the
+/// baseline gains of `params` (see [`margins`]).
+pub fn loop_response(ss: &StateSpace, cfg: &VipConfig, params: &FswParams<f64>, freqs: &[f64]) -> anyhow::Result<Vec<[Complex<f64>; 3]>> {
+    Ok(loops(ss, &constants(cfg, params), freqs)?.into_iter().map(|(l, _)| l).collect())
 }
 
-fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyhow::Result<LoopAnalysis> {
-    let k = constants(cfg);
+fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, k: &LoopConstants, opts: &MarginOptions) -> anyhow::Result<LoopAnalysis> {
     let (rows, cols) = channels(ss)?;
     let idx = |o: Output| ss.output_index(o).ok_or_else(|| anyhow::anyhow!("the linear model lacks the output {o:?}"));
     let freqs = log_space(GRID_FROM_HZ, 0.5 * cfg.controller.rate_hz, GRID_POINTS);
     let mut per_axis: [Vec<Complex<f64>>; 3] = Default::default();
     let (mut rd_min, mut rd_hz) = (f64::INFINITY, f64::NAN);
-    for (&f, (l, g)) in freqs.iter().zip(loops(ss, &k, &freqs)?) {
+    for (&f, (l, g)) in freqs.iter().zip(loops(ss, k, &freqs)?) {
         for (acc, li) in per_axis.iter_mut().zip(l) {
             acc.push(li);
         }
@@ -332,7 +335,7 @@ fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyho
     }
     let axes = ["x", "y", "z"].iter().zip(&per_axis).map(|(a, l)| siso_margins(a, &freqs, l)).collect();
 
-    let a_cl = closed_loop(ss, &k, &rows, &cols);
+    let a_cl = closed_loop(ss, k, &rows, &cols);
     let mut poles: Vec<[f64; 2]> = a_cl.complex_eigenvalues().iter().map(|s| [s.re, s.im]).collect();
     poles.sort_by(|p, q| q[0].total_cmp(&p[0]).then(q[1].total_cmp(&p[1])));
     let is_zero = |p: &[f64; 2]| p[0].hypot(p[1]) < ZERO_POLE_RAD_S;
@@ -377,12 +380,17 @@ fn analyse_loop(ss: &StateSpace, cfg: &VipConfig, opts: &MarginOptions) -> anyho
     })
 }
 
-/// The margins analysis of one failure set (present from the start).
-pub fn margins(cfg: &VipConfig, failures: &[FailureSpec], opts: &MarginOptions) -> anyhow::Result<MarginResult> {
+/// The margins analysis of one failure set (present from the start) for the baseline
+/// controller with the flight-software parameters `params` (as
+/// `fsw::fsw_params::fsw_params` builds them from `cfg`): the gains are the ones the
+/// flight software designs from them ([`PdGains::design`]); the servo lag and the hold
+/// come from `cfg`.
+pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec], opts: &MarginOptions) -> anyhow::Result<MarginResult> {
+    let k = constants(cfg, params);
     let mut lin_opts = LinearOptions::new(opts.strut_model, BusMode::Free);
     lin_opts.fix_centre_of_mass = true;
     let ss = state_space(cfg, failures, &lin_opts)?;
-    let linear = analyse_loop(&ss, cfg, opts)?;
+    let linear = analyse_loop(&ss, cfg, &k, opts)?;
     let stroke: Vec<f64> = cfg.struts.iter().map(|s| s.params.stroke_limit_m).collect();
     let id = |i: usize| cfg.struts[i].id;
     let mut notes = Vec::new();
@@ -421,7 +429,7 @@ pub fn margins(cfg: &VipConfig, failures: &[FailureSpec], opts: &MarginOptions) 
         let mut stop_opts = lin_opts.clone();
         stop_opts.stops_engaged = on_stops.clone();
         let stop_ss = state_space(cfg, failures, &stop_opts)?;
-        let e = analyse_loop(&stop_ss, cfg, opts)?;
+        let e = analyse_loop(&stop_ss, cfg, &k, opts)?;
         let ok = e.unstable_poles == 0 && e.zero_poles == 0;
         notes.push(format!(
             "fractured strut(s) {on_stops:?} reach their end stops, and the contacts pass the torque the mechanism cannot: with the contact linearised the loop is {}",

@@ -29,8 +29,9 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 use vip_model::{FailureKind, StrutModel, VipConfig};
 
-use crate::analysis::linear::{self, LinearOptions};
-use crate::analysis::modes::{self, BusMode};
+use crate::analysis::linear;
+use crate::analysis::modes;
+use crate::analysis::options::{BusMode, LinearOptions};
 use crate::input::failures::FailureSpec;
 
 /// The mechanism of one fractured strut.
@@ -69,9 +70,10 @@ fn arr(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// The mechanism of `cfg` with strut `strut` (id) fractured, or `None` if that leaves no
-/// mechanism (an eight-strut platform).
-pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow::Result<Option<Mechanism>> {
+/// The held-bus mechanism shape `phi` (up platform's six coordinates, mass-normalised,
+/// signed so that `s > 0`) and `s = dl/dq` of strut `strut` fractured, or `None` if
+/// the fracture leaves no mechanism.
+fn held_mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow::Result<Option<([f64; 6], f64)>> {
     let fail = [FailureSpec { strut, kind: FailureKind::Fractured }];
     let held = modes::reduced_model(cfg, strut_model, &fail, BusMode::Fixed)?;
     let und = modes::undamped_modes(&held)?;
@@ -81,7 +83,10 @@ pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow:
     if und.zero_modes > 1 {
         anyhow::bail!("strut {strut} fractured leaves {} mechanisms; one expected", und.zero_modes);
     }
-    let mut phi: Vec<f64> = und.shapes.column(0).iter().take(6).cloned().collect();
+    let mut phi = [0.0; 6];
+    for (p, x) in phi.iter_mut().zip(und.shapes.column(0).iter()) {
+        *p = *x;
+    }
     // s = dl/dq from the linear model's strut-length output with the strut fractured;
     // the shape's sign is chosen so that s > 0 (q grows as the strut extends).
     let ss = linear::state_space(cfg, &fail, &LinearOptions::new(strut_model, BusMode::Fixed))?;
@@ -93,9 +98,17 @@ pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow:
         phi.iter_mut().for_each(|x| *x = -*x);
         s = -s;
     }
-    let phi_t = Vector3::new(phi[0], phi[1], phi[2]);
-    let phi_r = Vector3::new(phi[3], phi[4], phi[5]);
+    Ok(Some((phi, s)))
+}
 
+/// `M4 = V^T M V` and `F = V^T B_tau` in the coordinates `r = [R; q]` of the rigid
+/// rotations and the mechanism `phi`, carried so that the centre of mass stays.
+fn subspace(
+    cfg: &VipConfig,
+    strut_model: StrutModel,
+    phi_t: &Vector3<f64>,
+    phi_r: &Vector3<f64>,
+) -> anyhow::Result<(DMatrix<f64>, DMatrix<f64>)> {
     // The free model's mass matrix in full coordinates and the basis V.
     let free = linear::reduced(cfg, &[], &LinearOptions::new(strut_model, BusMode::Free))?;
     let t = &free.basis;
@@ -120,6 +133,18 @@ pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow:
         b_tau[(3 + i, i)] = 1.0;
     }
     let f = v.transpose() * &b_tau;
+    Ok((m4, f))
+}
+
+/// The mechanism of `cfg` with strut `strut` (id) fractured, or `None` if that leaves no
+/// mechanism (an eight-strut platform).
+pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow::Result<Option<Mechanism>> {
+    let Some((phi, s)) = held_mechanism(cfg, strut_model, strut)? else {
+        return Ok(None);
+    };
+    let phi_t = Vector3::new(phi[0], phi[1], phi[2]);
+    let phi_r = Vector3::new(phi[3], phi[4], phi[5]);
+    let (m4, f) = subspace(cfg, strut_model, &phi_t, &phi_r)?;
     let m4_inv = m4.clone().try_inverse().ok_or_else(|| anyhow::anyhow!("singular mechanism mass matrix"))?;
     let acc = &m4_inv * &f; // 4 x 3: r'' per unit torque
     let g_row = Vector3::new(acc[(3, 0)], acc[(3, 1)], acc[(3, 2)]);
@@ -142,11 +167,9 @@ pub fn mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow:
             leak = leak.max((g_row.dot(&o.normalize()) / g_q).abs());
         }
     }
-    let mut shape = [0.0; 6];
-    shape.copy_from_slice(&phi);
     Ok(Some(Mechanism {
         strut,
-        shape,
+        shape: phi,
         rotation_dir: arr(&phi_r.normalize()),
         rotation_per_q: phi_r.norm(),
         length_per_q: s,

@@ -1,8 +1,26 @@
-//! Linear analyses of the plant: modes, state-space models and frequency responses,
-//! and the coupling of the platform with the attitude loop (margins).
+//! Linear analyses of the plant about its reference pose, for any failure set: what
+//! the commands `modes`, `bode`, `margins` and `analyse` print, and what the
+//! fault-aware controller's tables need.
+//!
+//! - [`options`]: the bus condition ([`options::BusMode`]) and what to linearise
+//!   ([`options::LinearOptions`]);
+//! - [`linear`]: the state-space model `(A, B, C, D)` from finite differences of the
+//!   nonlinear code, its second-order reduced form, frequency responses and Bode points;
+//! - [`modes`]: undamped and damped modes of the reduced model;
+//! - [`mechanism`]: the mechanism a fractured strut leaves and the axis it loses;
+//! - [`margins`]: the attitude loop of the baseline controller through the platform:
+//!   margins, closed-loop poles, the verdict;
+//! - [`study`]: the numbers of the whole frequency-domain study (`output::study`
+//!   renders them).
+//!
+//! Layering: below `fsw`, `run` and `output`; it reads only `input` (failure sets) and
+//! the crates (`vip-model`, and `vip-fsw` for the gain design the margins analyse, the
+//! parameters coming from the caller). Within: `options` <- `linear` <- `modes` <-
+//! `mechanism`; `linear` <- `margins` <- `study`.
 
 pub mod linear;
 pub mod margins;
 pub mod mechanism;
 pub mod modes;
+pub mod options;
 pub mod study;

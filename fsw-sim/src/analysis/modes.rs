@@ -17,30 +17,11 @@
 use nalgebra::{Complex, DMatrix, SymmetricEigen};
 use serde::Serialize;
 use vip_model::consts::NV;
-use vip_model::failure::{FailureKind, StrutStatus};
 use vip_model::{StrutModel, VipConfig};
 
+use crate::analysis::linear::{Reduced, reduced};
+use crate::analysis::options::{BusMode, LinearOptions};
 use crate::input::failures::FailureSpec;
-
-/// Whether the bus floats freely or is held fixed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum BusMode {
-    /// Free-floating bus (six rigid-body modes).
-    Free,
-    /// Bus held fixed (the up platform alone).
-    Fixed,
-}
-
-impl BusMode {
-    /// Its name.
-    pub fn name(self) -> &'static str {
-        match self {
-            BusMode::Free => "free",
-            BusMode::Fixed => "fixed",
-        }
-    }
-}
 
 /// A mode below this fraction of the highest natural frequency is a zero mode. The
 /// finite-difference noise on a rigid-body mode is about 1e-6 Hz against 14 Hz
@@ -57,7 +38,7 @@ pub struct Mode {
 }
 
 /// The reduced linear model and how it maps back to the 12 coordinates.
-pub type ReducedModel = crate::analysis::linear::Reduced;
+pub type ReducedModel = Reduced;
 
 /// Undamped modes: natural frequencies and mass-normalised shapes in full coordinates.
 #[derive(Debug, Clone)]
@@ -83,21 +64,9 @@ pub struct ModalResult {
     pub modes: Vec<Mode>,
 }
 
-/// Strut conditions at the reference pose for a failure set.
-pub fn reference_status(cfg: &VipConfig, failures: &[FailureSpec]) -> Vec<StrutStatus> {
-    cfg.struts
-        .iter()
-        .map(|s| match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
-            None => StrutStatus::Healthy,
-            Some(FailureKind::Fractured) => StrutStatus::Fractured,
-            Some(FailureKind::Stuck) => StrutStatus::Stuck { length_m: cfg.natural_length_m(s) },
-        })
-        .collect()
-}
-
 /// Builds the reduced linear model of `cfg` for a failure set.
 pub fn reduced_model(cfg: &VipConfig, strut_model: StrutModel, failures: &[FailureSpec], bus: BusMode) -> anyhow::Result<ReducedModel> {
-    crate::analysis::linear::reduced(cfg, failures, &crate::analysis::linear::LinearOptions::new(strut_model, bus))
+    reduced(cfg, failures, &LinearOptions::new(strut_model, bus))
 }
 
 /// Undamped modes of a reduced model.

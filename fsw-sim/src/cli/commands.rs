@@ -6,7 +6,8 @@ use std::path::Path;
 use anyhow::Context;
 use vip_model::StrutModel;
 
-use crate::analysis::modes::{self, BusMode};
+use crate::analysis::modes;
+use crate::analysis::options::BusMode;
 use crate::input::config::load_config;
 use crate::input::failures::{FailureSpec, check_failures};
 
@@ -168,7 +169,8 @@ pub struct BodeArgs {
 
 /// `fsw-sim bode`: magnitude and phase of one channel pair, as a table or JSON, and plots.
 pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
-    use crate::analysis::linear::{self, Input, LinearOptions, Output};
+    use crate::analysis::linear::{self, Input, Output};
+    use crate::analysis::options::LinearOptions;
     let cfg = load_config(&args.config)?;
     let model = strut_model_arg(&args.strut_model)?;
     check_failures(&args.fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
@@ -187,14 +189,14 @@ pub fn bode(args: &BodeArgs) -> anyhow::Result<()> {
     let freqs = linear::log_space(args.from_hz, args.to_hz, args.points);
     let points = linear::bode(&ss, input, output, &freqs)?;
     let (in_name, out_name) = (input.name(&cfg), output.name(&cfg));
-    let failures = crate::analysis::study::failure_label(&args.fail);
+    let failures = crate::output::study::failure_label(&args.fail);
     let dir = args.out.clone().unwrap_or_else(|| Path::new("out").join("bode"));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let label = format!("{failures}, bus {}", args.bus.name());
     let stem = format!("bode-{in_name}-to-{out_name}");
-    let curves = [crate::analysis::study::BodeCurve { label: label.clone(), points: points.clone() }];
+    let curves = [crate::output::study::BodeCurve { label: label.clone(), points: points.clone() }];
     let title = format!("{out_name} / {in_name} [{} / {}]", output.unit(), input.unit());
-    let written = crate::analysis::study::write_bode_plots(&dir, &stem, &title, &curves)?;
+    let written = crate::output::study::write_bode_plots(&dir, &stem, &title, &curves)?;
     let mut out = std::io::stdout().lock();
     if args.json {
         let obj = serde_json::json!({
@@ -231,14 +233,14 @@ pub fn margins(config: &Path, fail: &[FailureSpec], strut_model: &str, json: boo
     let model = strut_model_arg(strut_model)?;
     check_failures(fail, cfg.n_struts()).map_err(anyhow::Error::msg)?;
     let opts = MarginOptions { strut_model: model, ..MarginOptions::default() };
-    let r = margins(&cfg, fail, &opts)?;
+    let r = margins(&cfg, &crate::fsw::fsw_params::fsw_params(&cfg), fail, &opts)?;
     let mut out = std::io::stdout().lock();
     if json {
         serde_json::to_writer(&mut out, &r)?;
         writeln!(out)?;
         return Ok(());
     }
-    writeln!(out, "{}", crate::analysis::study::margins_text(&r))?;
+    writeln!(out, "{}", crate::output::study::margins_text(&r))?;
     Ok(())
 }
 
@@ -247,7 +249,8 @@ pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<(
     let cfg = load_config(config)?;
     let model = strut_model_arg(strut_model)?;
     let name = config.file_name().map_or_else(|| config.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let study = crate::analysis::study::analyse(&cfg, &name, model, out)?;
+    let study = crate::analysis::study::study(&cfg, &crate::fsw::fsw_params::fsw_params(&cfg), model)?;
+    crate::output::study::write_study(&study, &cfg, &name, out)?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "{:<14} {:<12} {:<9} {:>22}", "failures", "verdict", "regime", "phase margin x/y/z [deg]")?;
     for r in &study.margins {
@@ -255,7 +258,7 @@ pub fn analyse(config: &Path, out: &Path, strut_model: &str) -> anyhow::Result<(
         writeln!(
             o,
             "{:<14} {:<12} {:<9} {:>22}",
-            crate::analysis::study::failure_label(&r.failures),
+            crate::output::study::failure_label(&r.failures),
             if r.stable { "stable" } else { "NOT stable" },
             r.regime,
             pm.join(" / ")

@@ -63,7 +63,8 @@ use toml::de::{DeTable, DeValue};
 use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 use vip_model::{StrutModel, VipConfig};
 
-use crate::analysis::modes::{BusMode, modes};
+use crate::analysis::modes::modes;
+use crate::analysis::options::BusMode;
 use crate::input::config::{ConfigFileError, TomlProblem, load_config};
 
 /// Output rate when `output_rate` is absent, Hz.

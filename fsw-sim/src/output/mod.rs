@@ -2,3 +2,4 @@
 
 pub mod plots;
 pub mod report;
+pub mod study;
