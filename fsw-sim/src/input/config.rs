@@ -21,19 +21,23 @@
 //! Every [`ConfigFileError`] message names the file, the key as a TOML path with
 //! 0-based entry indices (`struts[3].q`, as [`vip_model::config::Key`] prints it),
 //! the value found, the reason, and for an entry of `[[struts]]` or `[[cmgs]]`
-//! the entry's `id`.
+//! the entry's `id`; syntax and schema errors are located by [`crate::input::diagnostics`].
 
 use std::fmt;
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
-use toml::de::{DeTable, DeValue};
 use vip_model::config::{
     CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
     UpPlatformConfig, Value, VipConfig,
 };
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
+
+use crate::input::diagnostics::{Document, Entry, TomlProblem};
+
+/// The arrays of tables whose entries problems name by their `id`.
+const ID_TABLES: &[&str] = &["struts", "cmgs"];
 
 // ---------------------------------------------------------------------------
 // File schema
@@ -224,69 +228,6 @@ fn vector(v: &[f64; 3]) -> Vector3<f64> {
 // Errors
 // ---------------------------------------------------------------------------
 
-/// An entry of an array of tables (`[[struts]]` or `[[cmgs]]`) an error is in.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Entry {
-    /// The array: `struts` or `cmgs`.
-    pub table: String,
-    /// Position in the file, 0-based (the index of the key path `struts[3].q`).
-    pub index: usize,
-    /// The entry's `id`, if it has a readable one.
-    pub id: Option<i64>,
-}
-
-impl fmt::Display for Entry {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.id {
-            Some(id) => write!(f, "in the [[{}]] entry with id = {} (index {} counting from 0)", self.table, id, self.index),
-            None => write!(f, "in the [[{}]] entry at index {} counting from 0 (it has no valid id)", self.table, self.index),
-        }
-    }
-}
-
-/// A file the TOML parser or the schema (serde) refused, located in the file.
-#[derive(Debug, Clone)]
-pub struct TomlProblem {
-    /// The file (or other origin) of the text.
-    pub origin: String,
-    /// Key path of the offending item, e.g. `bus.mass`, `struts[3].q`; for a
-    /// missing key, the path it should have. `None` if it cannot be located.
-    pub key: Option<String>,
-    /// The offending value as written in the file (`<missing>` for a missing key),
-    /// `None` if it cannot be located.
-    pub value: Option<String>,
-    /// The `[[struts]]` / `[[cmgs]]` entry the key is in, if any.
-    pub entry: Option<Entry>,
-    /// 1-based line of the offending item, if known.
-    pub line: Option<usize>,
-    /// 1-based column (in characters) of the offending item, if known.
-    pub column: Option<usize>,
-    /// The reason: toml's or serde's message (names unknown or missing keys).
-    pub message: String,
-    /// toml's full report: line, column, the source line and the message.
-    pub report: String,
-}
-
-impl fmt::Display for TomlProblem {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:", self.origin)?;
-        if let (Some(l), Some(c)) = (self.line, self.column) {
-            write!(f, " line {l}, column {c}:")?;
-        }
-        match (&self.key, &self.value) {
-            (Some(k), Some(v)) => write!(f, " {k} = {v}:")?,
-            (Some(k), None) => write!(f, " {k}:")?,
-            (None, Some(v)) => write!(f, " {v}:")?,
-            (None, None) => {}
-        }
-        write!(f, " {}", self.message)?;
-        if let Some(e) = &self.entry {
-            write!(f, "; {e}")?;
-        }
-        write!(f, "\n{}", self.report.trim_end())
-    }
-}
-
 /// A configuration that parsed but failed [`VipConfig::validate`] (or the CMG count).
 #[derive(Debug, Clone)]
 pub struct InvalidConfig {
@@ -399,184 +340,6 @@ impl fmt::Display for ConfigFileError {
 impl std::error::Error for ConfigFileError {}
 
 // ---------------------------------------------------------------------------
-// Locating toml errors in the file
-// ---------------------------------------------------------------------------
-
-#[derive(Debug, Clone)]
-enum Seg {
-    Key(String),
-    Index(usize),
-}
-
-/// A node of the parsed document an error points at.
-struct Hit {
-    path: Vec<Seg>,
-    /// Text of the node's value.
-    value: Option<String>,
-}
-
-fn bare_key(k: &str) -> bool {
-    !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-}
-
-fn format_path(path: &[Seg]) -> String {
-    let mut s = String::new();
-    for seg in path {
-        match seg {
-            Seg::Key(k) => {
-                if !s.is_empty() {
-                    s.push('.');
-                }
-                if bare_key(k) {
-                    s.push_str(k);
-                } else {
-                    s.push_str(&format!("{k:?}"));
-                }
-            }
-            Seg::Index(i) => s.push_str(&format!("[{i}]")),
-        }
-    }
-    s
-}
-
-/// Text of a value for a message: short values verbatim, tables by their header.
-fn value_text(text: &str, v: &toml::Spanned<DeValue<'_>>) -> Option<String> {
-    if v.get_ref().is_table() {
-        return Some("<table>".to_owned());
-    }
-    let raw = text.get(v.span())?;
-    let one_line = raw.split_whitespace().collect::<Vec<_>>().join(" ");
-    const MAX: usize = 120;
-    if one_line.chars().count() > MAX {
-        let cut: String = one_line.chars().take(MAX).collect();
-        Some(format!("{cut}..."))
-    } else {
-        Some(one_line)
-    }
-}
-
-/// Finds the deepest node whose key or value span satisfies `pred` (tables of
-/// arrays of tables have the span of their header, so every child is searched).
-fn find<'a>(table: &'a DeTable<'a>, text: &str, pred: &dyn Fn(&std::ops::Range<usize>) -> bool, path: &mut Vec<Seg>) -> Option<Hit> {
-    for (k, v) in table.iter() {
-        path.push(Seg::Key(k.get_ref().to_string()));
-        if let Some(hit) = find_value(v, text, pred, path) {
-            return Some(hit);
-        }
-        if pred(&k.span()) {
-            return Some(Hit { path: path.clone(), value: value_text(text, v) });
-        }
-        path.pop();
-    }
-    None
-}
-
-fn find_value<'a>(
-    v: &'a toml::Spanned<DeValue<'a>>,
-    text: &str,
-    pred: &dyn Fn(&std::ops::Range<usize>) -> bool,
-    path: &mut Vec<Seg>,
-) -> Option<Hit> {
-    match v.get_ref() {
-        DeValue::Table(t) => {
-            if let Some(hit) = find(t, text, pred, path) {
-                return Some(hit);
-            }
-        }
-        DeValue::Array(a) => {
-            for (i, e) in a.iter().enumerate() {
-                path.push(Seg::Index(i));
-                if let Some(hit) = find_value(e, text, pred, path) {
-                    return Some(hit);
-                }
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-    if pred(&v.span()) {
-        return Some(Hit { path: path.clone(), value: value_text(text, v) });
-    }
-    None
-}
-
-/// The `[[struts]]`/`[[cmgs]]` entry a path is in, with its id read from the document.
-fn entry_of(root: &DeTable<'_>, path: &[Seg]) -> Option<Entry> {
-    let (Some(Seg::Key(table)), Some(Seg::Index(index))) = (path.first(), path.get(1)) else {
-        return None;
-    };
-    if table != "struts" && table != "cmgs" {
-        return None;
-    }
-    let id = root
-        .get(table.as_str())
-        .and_then(|a| a.get_ref().get(*index))
-        .and_then(|e| e.get_ref().get("id"))
-        .and_then(|id| id.get_ref().as_integer())
-        .and_then(|i| i64::from_str_radix(i.as_str(), i.radix()).ok());
-    Some(Entry { table: table.clone(), index: *index, id })
-}
-
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset).unwrap_or(text);
-    let line = before.matches('\n').count() + 1;
-    let start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = before.get(start..).map_or(0, |s| s.chars().count()) + 1;
-    (line, column)
-}
-
-/// Key name of a serde "missing field `name`" message.
-fn missing_field(message: &str) -> Option<&str> {
-    let rest = message.strip_prefix("missing field `")?;
-    rest.split('`').next()
-}
-
-/// Locates a toml/serde error in the document `root` (full or partial parse).
-fn toml_problem(origin: &str, text: &str, root: &DeTable<'_>, e: &toml::de::Error) -> TomlProblem {
-    let message = e.message().to_owned();
-    let mut problem = TomlProblem {
-        origin: origin.to_owned(),
-        key: None,
-        value: None,
-        entry: None,
-        line: None,
-        column: None,
-        message,
-        report: e.to_string(),
-    };
-    let Some(span) = e.span() else {
-        return problem;
-    };
-    let missing = missing_field(&problem.message).map(str::to_owned);
-    // serde reports a key missing from the root with an empty span at the start,
-    // which is no position in the file.
-    let root_missing = span.is_empty() && missing.is_some();
-    if !root_missing {
-        let (line, column) = line_column(text, span.start);
-        problem.line = Some(line);
-        problem.column = Some(column);
-    }
-
-    let hit = if root_missing {
-        Some(Hit { path: Vec::new(), value: None })
-    } else {
-        let exact = |r: &std::ops::Range<usize>| *r == span;
-        let within = |r: &std::ops::Range<usize>| r.contains(&span.start);
-        find(root, text, &exact, &mut Vec::new()).or_else(|| find(root, text, &within, &mut Vec::new()))
-    };
-    if let Some(mut hit) = hit {
-        problem.entry = entry_of(root, &hit.path);
-        if let Some(name) = missing {
-            hit.path.push(Seg::Key(name));
-            hit.value = Some("<missing>".to_owned());
-        }
-        problem.key = Some(format_path(&hit.path)).filter(|k| !k.is_empty());
-        problem.value = hit.value;
-    }
-    problem
-}
-
-// ---------------------------------------------------------------------------
 // Reading
 // ---------------------------------------------------------------------------
 
@@ -591,64 +354,14 @@ pub fn load_config(path: &Path) -> Result<VipConfig, ConfigFileError> {
 /// Parses and validates a configuration from TOML `text`; `origin` (a file name)
 /// is the name its error messages give the text. Struts and CMGs come sorted by id.
 pub fn parse_config(text: &str, origin: &str) -> Result<VipConfig, ConfigFileError> {
-    let doc = match DeTable::parse(text) {
-        Ok(doc) => doc,
-        Err(e) => {
-            let (partial, _) = DeTable::parse_recoverable(text);
-            return Err(ConfigFileError::Syntax(Box::new(toml_problem(origin, text, partial.get_ref(), &e))));
-        }
-    };
-    let file: FileConfig =
-        toml::from_str(text).map_err(|e| ConfigFileError::Schema(Box::new(toml_problem(origin, text, doc.get_ref(), &e))))?;
+    let doc = Document::parse(origin, text, ID_TABLES).map_err(ConfigFileError::Syntax)?;
+    let file: FileConfig = doc.deserialize().map_err(ConfigFileError::Schema)?;
     build(&file, origin)
 }
 
 fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> {
-    if file.struts.len() > MAX_STRUTS {
-        return Err(ConfigFileError::TooManyStruts { origin: origin.to_owned(), count: file.struts.len(), limit: MAX_STRUTS });
-    }
-    if file.cmgs.len() > NUM_CMGS {
-        return Err(ConfigFileError::TooManyCmgs { origin: origin.to_owned(), count: file.cmgs.len(), limit: NUM_CMGS });
-    }
-
-    let mut struts = heapless::Vec::<StrutConfig, MAX_STRUTS>::new();
-    for e in &file.struts {
-        let s = StrutConfig { id: e.id, q_bus_m: vector(&e.q), p_up_m: vector(&e.p), params: e.params(&file.strut) };
-        struts.push(s).map_err(|_| ConfigFileError::TooManyStruts {
-            origin: origin.to_owned(),
-            count: file.struts.len(),
-            limit: MAX_STRUTS,
-        })?;
-    }
-
-    let cmgs: Vec<CmgConfig> = file
-        .cmgs
-        .iter()
-        .map(|g| CmgConfig {
-            id: g.id,
-            position_up_m: vector(&g.position),
-            gimbal_axis: vector(&g.gimbal_axis),
-            spin_axis_at_zero: vector(&g.spin_axis_at_zero),
-            rotor_speed_rpm: g.rotor_speed_rpm,
-            rotor_phase_rad: g.rotor_phase,
-        })
-        .collect();
-    let n_cmgs = cmgs.len();
-    let cmgs: [CmgConfig; NUM_CMGS] = cmgs.try_into().map_err(|_| {
-        // Fewer than NUM_CMGS: the fixed-size model cannot hold the cluster, so it is
-        // refused with the model's own reason.
-        ConfigFileError::Invalid(Box::new(InvalidConfig {
-            origin: origin.to_owned(),
-            error: ConfigError {
-                key: Key { table: "cmgs", index: None, name: "" },
-                value: Value::Integer(i64::try_from(n_cmgs).unwrap_or(i64::MAX)),
-                reason: Reason::CmgCount,
-            },
-            entry: None,
-            note: None,
-        }))
-    })?;
-
+    let struts = struts(file, origin)?;
+    let cmgs = cmgs(file, origin)?;
     let c = &file.cmg;
     let k = &file.controller;
     let s = &file.sensors;
@@ -687,6 +400,54 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
     config.validate().map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
     config.sort_by_id();
     Ok(config)
+}
+
+/// The `[[struts]]` entries, each with its parameters resolved.
+fn struts(file: &FileConfig, origin: &str) -> Result<heapless::Vec<StrutConfig, MAX_STRUTS>, ConfigFileError> {
+    let too_many = || ConfigFileError::TooManyStruts { origin: origin.to_owned(), count: file.struts.len(), limit: MAX_STRUTS };
+    if file.struts.len() > MAX_STRUTS {
+        return Err(too_many());
+    }
+    let mut struts = heapless::Vec::<StrutConfig, MAX_STRUTS>::new();
+    for e in &file.struts {
+        let s = StrutConfig { id: e.id, q_bus_m: vector(&e.q), p_up_m: vector(&e.p), params: e.params(&file.strut) };
+        struts.push(s).map_err(|_| too_many())?;
+    }
+    Ok(struts)
+}
+
+/// The `[[cmgs]]` entries: exactly [`NUM_CMGS`].
+fn cmgs(file: &FileConfig, origin: &str) -> Result<[CmgConfig; NUM_CMGS], ConfigFileError> {
+    if file.cmgs.len() > NUM_CMGS {
+        return Err(ConfigFileError::TooManyCmgs { origin: origin.to_owned(), count: file.cmgs.len(), limit: NUM_CMGS });
+    }
+    let cmgs: Vec<CmgConfig> = file
+        .cmgs
+        .iter()
+        .map(|g| CmgConfig {
+            id: g.id,
+            position_up_m: vector(&g.position),
+            gimbal_axis: vector(&g.gimbal_axis),
+            spin_axis_at_zero: vector(&g.spin_axis_at_zero),
+            rotor_speed_rpm: g.rotor_speed_rpm,
+            rotor_phase_rad: g.rotor_phase,
+        })
+        .collect();
+    let n_cmgs = cmgs.len();
+    cmgs.try_into().map_err(|_| {
+        // Fewer than NUM_CMGS: the fixed-size model cannot hold the cluster, so it is
+        // refused with the model's own reason.
+        ConfigFileError::Invalid(Box::new(InvalidConfig {
+            origin: origin.to_owned(),
+            error: ConfigError {
+                key: Key { table: "cmgs", index: None, name: "" },
+                value: Value::Integer(i64::try_from(n_cmgs).unwrap_or(i64::MAX)),
+                reason: Reason::CmgCount,
+            },
+            entry: None,
+            note: None,
+        }))
+    })
 }
 
 /// Places a validation error in the file: the entry's id for an array entry, and

@@ -2,5 +2,6 @@
 //! errors that name the file, the key, the value and the reason.
 
 pub mod config;
+pub mod diagnostics;
 pub mod failures;
 pub mod scenario;

@@ -52,20 +52,21 @@
 //!
 //! The configuration file is read with [`load_config`]; its error is wrapped
 //! (`config = "...": <the configuration reader's message>`). The syntax and schema
-//! errors are [`TomlProblem`]s, located as the configuration reader locates its own.
+//! errors are [`TomlProblem`]s, located by [`crate::input::diagnostics`] as the
+//! configuration reader's are.
 //! On any error nothing but the error is returned.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use toml::de::{DeTable, DeValue};
 use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::modes::modes;
 use crate::analysis::options::BusMode;
-use crate::input::config::{ConfigFileError, TomlProblem, load_config};
+use crate::input::config::{ConfigFileError, load_config};
+use crate::input::diagnostics::{Document, Seg, TomlProblem, format_path, key};
 
 /// Output rate when `output_rate` is absent, Hz.
 pub const DEFAULT_OUTPUT_RATE_HZ: f64 = 100.0;
@@ -502,195 +503,19 @@ struct FileFailure {
     at: f64,
 }
 
-// ---------------------------------------------------------------------------
-// Locating keys and toml errors in the file
-// ---------------------------------------------------------------------------
-
-#[derive(Debug, Clone)]
-enum Seg {
-    Key(String),
-    Index(usize),
-}
-
-fn key(k: &str) -> Seg {
-    Seg::Key(k.to_owned())
-}
-
-fn bare_key(k: &str) -> bool {
-    !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-}
-
-fn format_path(path: &[Seg]) -> String {
-    let mut s = String::new();
-    for seg in path {
-        match seg {
-            Seg::Key(k) => {
-                if !s.is_empty() {
-                    s.push('.');
-                }
-                if bare_key(k) {
-                    s.push_str(k);
-                } else {
-                    s.push_str(&format!("{k:?}"));
-                }
-            }
-            Seg::Index(i) => s.push_str(&format!("[{i}]")),
-        }
-    }
-    s
-}
-
-/// Text of a value for a message: short values verbatim, tables by `<table>`.
-fn value_text(text: &str, v: &toml::Spanned<DeValue<'_>>) -> Option<String> {
-    if v.get_ref().is_table() {
-        return Some("<table>".to_owned());
-    }
-    let raw = text.get(v.span())?;
-    let one_line = raw.split_whitespace().collect::<Vec<_>>().join(" ");
-    const MAX: usize = 120;
-    if one_line.chars().count() > MAX {
-        let cut: String = one_line.chars().take(MAX).collect();
-        Some(format!("{cut}..."))
-    } else {
-        Some(one_line)
-    }
-}
-
-/// A node of the parsed document an error points at.
-struct Hit {
-    path: Vec<Seg>,
-    value: Option<String>,
-}
-
-type SpanPred<'p> = &'p dyn Fn(&std::ops::Range<usize>) -> bool;
-
-/// The deepest node whose key or value span satisfies `pred`.
-fn find<'a>(table: &'a DeTable<'a>, text: &str, pred: SpanPred<'_>, path: &mut Vec<Seg>) -> Option<Hit> {
-    for (k, v) in table.iter() {
-        path.push(Seg::Key(k.get_ref().to_string()));
-        if let Some(hit) = find_value(v, text, pred, path) {
-            return Some(hit);
-        }
-        if pred(&k.span()) {
-            return Some(Hit { path: path.clone(), value: value_text(text, v) });
-        }
-        path.pop();
-    }
-    None
-}
-
-fn find_value<'a>(v: &'a toml::Spanned<DeValue<'a>>, text: &str, pred: SpanPred<'_>, path: &mut Vec<Seg>) -> Option<Hit> {
-    match v.get_ref() {
-        DeValue::Table(t) => {
-            if let Some(hit) = find(t, text, pred, path) {
-                return Some(hit);
-            }
-        }
-        DeValue::Array(a) => {
-            for (i, e) in a.iter().enumerate() {
-                path.push(Seg::Index(i));
-                if let Some(hit) = find_value(e, text, pred, path) {
-                    return Some(hit);
-                }
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-    if pred(&v.span()) {
-        return Some(Hit { path: path.clone(), value: value_text(text, v) });
-    }
-    None
-}
-
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset).unwrap_or(text);
-    let line = before.matches('\n').count() + 1;
-    let start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = before.get(start..).map_or(0, |s| s.chars().count()) + 1;
-    (line, column)
-}
-
-/// Key name of a serde "missing field `name`" message.
-fn missing_field(message: &str) -> Option<&str> {
-    let rest = message.strip_prefix("missing field `")?;
-    rest.split('`').next()
-}
-
-/// Locates a toml/serde error in the document `root` (full or partial parse).
-fn toml_problem(origin: &str, text: &str, root: &DeTable<'_>, e: &toml::de::Error) -> TomlProblem {
-    let mut problem = TomlProblem {
-        origin: origin.to_owned(),
-        key: None,
-        value: None,
-        entry: None,
-        line: None,
-        column: None,
-        message: e.message().to_owned(),
-        report: e.to_string(),
-    };
-    let Some(span) = e.span() else {
-        return problem;
-    };
-    let missing = missing_field(&problem.message).map(str::to_owned);
-    // serde reports a key missing from the root with an empty span at the start.
-    let root_missing = span.is_empty() && missing.is_some();
-    if !root_missing {
-        let (line, column) = line_column(text, span.start);
-        problem.line = Some(line);
-        problem.column = Some(column);
-    }
-    let hit = if root_missing {
-        Some(Hit { path: Vec::new(), value: None })
-    } else {
-        let exact = |r: &std::ops::Range<usize>| *r == span;
-        let within = |r: &std::ops::Range<usize>| r.contains(&span.start);
-        find(root, text, &exact, &mut Vec::new()).or_else(|| find(root, text, &within, &mut Vec::new()))
-    };
-    if let Some(mut hit) = hit {
-        if let Some(name) = missing {
-            hit.path.push(Seg::Key(name));
-            hit.value = Some("<missing>".to_owned());
-        }
-        problem.key = Some(format_path(&hit.path)).filter(|k| !k.is_empty());
-        problem.value = hit.value;
-    }
-    problem
-}
-
-/// The parsed file, for placing errors of values that parsed.
-struct Doc<'t> {
-    origin: String,
-    text: &'t str,
-    root: DeTable<'t>,
-}
+/// The parsed file, for placing the values it refuses.
+struct Doc<'t>(Document<'t>);
 
 impl Doc<'_> {
-    /// The node at `path`: its 1-based line and column and its text.
-    fn locate(&self, path: &[Seg]) -> Option<(usize, usize, String)> {
-        let (Seg::Key(first), rest) = path.split_first()? else {
-            return None;
-        };
-        let mut node = self.root.get(first.as_str())?;
-        for seg in rest {
-            node = match seg {
-                Seg::Key(k) => node.get_ref().get(k.as_str())?,
-                Seg::Index(i) => node.get_ref().get(*i)?,
-            };
-        }
-        let (line, column) = line_column(self.text, node.span().start);
-        Some((line, column, value_text(self.text, node)?))
-    }
-
     /// A refused value at `path`; `absent` is the value text when the key is not in
     /// the file (a default).
     fn invalid(&self, path: &[Seg], absent: &str, reason: impl Into<String>) -> ScenarioError {
-        let (line, column, value) = match self.locate(path) {
-            Some((l, c, v)) => (Some(l), Some(c), v),
+        let (line, column, value) = match self.0.locate(path) {
+            Some(p) => (Some(p.line), Some(p.column), p.text),
             None => (None, None, absent.to_owned()),
         };
         ScenarioError::Invalid(Box::new(InvalidScenario {
-            origin: self.origin.clone(),
+            origin: self.0.origin().to_owned(),
             key: format_path(path),
             value,
             line,
@@ -731,15 +556,9 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 /// against its directory.
 pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     let origin = path.display().to_string();
-    let root = match DeTable::parse(text) {
-        Ok(doc) => doc.into_inner(),
-        Err(e) => {
-            let (partial, _) = DeTable::parse_recoverable(text);
-            return Err(ScenarioError::Syntax(Box::new(toml_problem(&origin, text, partial.get_ref(), &e))));
-        }
-    };
-    let file: FileScenario = toml::from_str(text).map_err(|e| ScenarioError::Schema(Box::new(toml_problem(&origin, text, &root, &e))))?;
-    let doc = Doc { origin, text, root };
+    // No array of the scenario file has entries with an `id`.
+    let doc = Doc(Document::parse(&origin, text, &[]).map_err(ScenarioError::Syntax)?);
+    let file: FileScenario = doc.0.deserialize().map_err(ScenarioError::Schema)?;
     build(&doc, &file, path)
 }
 
@@ -825,12 +644,12 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
     let dir = path.parent().unwrap_or_else(|| Path::new(""));
     let config_path = dir.join(&file.config);
     let config = load_config(&config_path).map_err(|error| {
-        let (line, column, value) = match doc.locate(&[key("config")]) {
-            Some((l, c, v)) => (Some(l), Some(c), v),
+        let (line, column, value) = match doc.0.locate(&[key("config")]) {
+            Some(p) => (Some(p.line), Some(p.column), p.text),
             None => (None, None, format!("{:?}", file.config)),
         };
         ScenarioError::Config(Box::new(ScenarioConfigError {
-            origin: doc.origin.clone(),
+            origin: doc.0.origin().to_owned(),
             value,
             line,
             column,
