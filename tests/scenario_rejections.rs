@@ -1,13 +1,16 @@
-//! The scenario reader (`fsw_sim::input::scenario`): every shipped scenario loads, and
-//! every kind of bad scenario is refused with a message naming the file, the key,
-//! the value and the reason. Each bad file is `scenarios/nominal.toml` with one
+//! The scenario reader (`fsw_sim::input::scenario`) and the check of the step against
+//! the dynamics before a run (`fsw_sim::run::prepare`): every shipped scenario loads,
+//! and every kind of bad scenario is refused, on the path `fsw-sim run` takes
+//! (`prepare::load`), with a message naming the file, the key, the value and the reason. Each bad file is `scenarios/nominal.toml` with one
 //! textual change, written to its own temporary directory next to a copy of the
 //! reference configuration; its `config` key points to the workspace's configuration
 //! by absolute path (unless the test is about `config`).
 
 use std::path::{Path, PathBuf};
 
-use fsw_sim::input::scenario::{ControllerKind, ScenarioError, StepLimit, StepLimits, load_scenario, parse_scenario};
+use fsw_sim::analysis::step_limits::{StepLimit, StepLimits};
+use fsw_sim::input::scenario::{ControllerKind, ScenarioError, load_scenario, parse_scenario};
+use fsw_sim::run::prepare;
 use vip_model::{FailureKind, StrutModel};
 use vip_tests::workspace_root;
 
@@ -59,10 +62,11 @@ fn write_scenario(name: &str, text: &str) -> PathBuf {
     path
 }
 
-/// The error of a scenario text that must be refused (read from a file).
+/// The error of a scenario text that must be refused (read from a file and prepared
+/// for a run).
 fn rejected(name: &str, text: &str) -> (PathBuf, ScenarioError) {
     let path = write_scenario(name, text);
-    match load_scenario(&path) {
+    match prepare::load(&path) {
         Ok(_) => panic!("the scenario was accepted:\n{text}"),
         Err(e) => (path, e),
     }
@@ -411,14 +415,16 @@ fn step_not_dividing_the_fsw_tick() {
 
 #[test]
 fn step_larger_than_the_dynamics_allow() {
-    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.002\n");
-    let (_, e) = rejected("step_0_002", &text);
+    // The reader accepts it (it divides the 1 ms tick); the check before the run does not.
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.001\n");
+    load_scenario(&write_scenario("step_0_001_read", &text)).unwrap_or_else(|e| panic!("{e}"));
+    let (_, e) = rejected("step_0_001", &text);
     assert_eq!(e.key().as_deref(), Some("step"));
     message(
-        "step_0_002",
+        "step_0_001",
         &text,
         &[
-            "step = 0.002",
+            "line 7, column 8: step = 0.001",
             "step larger than the fastest dynamics allow",
             "h_max = 0.000500 s",
             "the end-stop contact limit binds",
@@ -435,7 +441,7 @@ fn step_larger_than_the_dynamics_allow() {
     let text = replace_once(&text, "step = 0.0005\n", "step = 0.001\n");
     let path = dir.join("soft_end_stops.toml");
     std::fs::write(&path, &text).unwrap_or_else(|e| panic!("{e}"));
-    let m = match load_scenario(&path) {
+    let m = match prepare::load(&path) {
         Ok(_) => panic!("the scenario was accepted"),
         Err(e) => e.to_string(),
     };
@@ -443,6 +449,10 @@ fn step_larger_than_the_dynamics_allow() {
     for p in ["step = 0.001", "h_max = 0.000998 s", "the rotor band limit binds", "f_rotor_max = 100.167 Hz"] {
         assert!(m.contains(p), "the message lacks `{p}`:\n{m}");
     }
+
+    // A step both too large and not dividing the tick is refused by the reader, for the tick.
+    let text = replace_once(&nominal(), "step = 0.0005\n", "step = 0.002\n");
+    message("step_0_002", &text, &["step = 0.002", "must divide the flight software's base tick"]);
 }
 
 #[test]

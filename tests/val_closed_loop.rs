@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use fsw_sim::input::scenario::{Scenario, load_scenario};
-use fsw_sim::run::{self, summary};
+use fsw_sim::run::{self, Prepared, summary};
 use vip_model::{Failure, FailureKind};
 use vip_tests::workspace_root;
 
@@ -36,7 +36,7 @@ fn rigid_settling_s(scn: &Scenario, theta0_deg: f64, threshold_deg: f64) -> f64 
 }
 
 fn run(scn: &Scenario) -> summary::Summary {
-    run::run(scn, None, |_| {}).unwrap().summary
+    run::run(&Prepared::new(scn.clone()).unwrap(), None, |_| {}).unwrap().summary
 }
 
 /// The nominal closed loop, with imbalance and sensor noise, settles within 20 % of
@@ -90,8 +90,8 @@ fn regress_same_seed_same_timeseries() {
     scn.duration_s = 25.0;
     let dir = std::env::temp_dir().join(format!("vip-determinism-{}", std::process::id()));
     let (a, b) = (dir.join("a"), dir.join("b"));
-    run::run(&scn, Some(&a), |_| {}).unwrap();
-    run::run(&scn, Some(&b), |_| {}).unwrap();
+    run::run(&Prepared::new(scn.clone()).unwrap(), Some(&a), |_| {}).unwrap();
+    run::run(&Prepared::new(scn.clone()).unwrap(), Some(&b), |_| {}).unwrap();
     let read = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     let (ta, tb) = (read(&a), read(&b));
     assert!(ta.len() > 100_000, "a real time series: {} bytes", ta.len());
@@ -99,7 +99,7 @@ fn regress_same_seed_same_timeseries() {
     // A different seed changes the noise, hence the file.
     scn.seed += 1;
     let c = dir.join("c");
-    run::run(&scn, Some(&c), |_| {}).unwrap();
+    run::run(&Prepared::new(scn.clone()).unwrap(), Some(&c), |_| {}).unwrap();
     assert!(read(&c) != ta, "another seed gave the same time series");
     let _ = std::fs::remove_dir_all(&dir);
 }

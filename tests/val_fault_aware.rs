@@ -3,7 +3,7 @@
 //! attitude after reconfiguration, and no false alarms.
 
 use fsw_sim::input::scenario::{ControllerKind, Scenario, load_scenario};
-use fsw_sim::run::{self, summary::Summary};
+use fsw_sim::run::{self, Prepared, summary::Summary};
 use vip_model::{Failure, FailureKind};
 use vip_tests::workspace_root;
 
@@ -18,7 +18,7 @@ fn run(base: &Scenario, controller: ControllerKind, failure: Option<(u8, Failure
     let mut scn = base.clone();
     scn.controller = controller;
     scn.failures = failure.map(|(strut, kind)| Failure { strut, kind, at_s: ONSET_S }).into_iter().collect();
-    run::run(&scn, None, |_| {}).unwrap().summary
+    run::run(&Prepared::new(scn.clone()).unwrap(), None, |_| {}).unwrap().summary
 }
 
 /// Every single-strut failure of the six- and the eight-strut platform, 120 s with the
@@ -89,8 +89,8 @@ fn val_baseline_rides_the_end_stops_fault_aware_does_not() {
     let base = scenario("fractured-strut-1-slew.toml");
     let mut aware = base.clone();
     aware.controller = ControllerKind::FaultAware;
-    let baseline = run::run(&base, None, |_| {}).unwrap().summary;
-    let aware = run::run(&aware, None, |_| {}).unwrap().summary;
+    let baseline = run::run(&Prepared::new(base.clone()).unwrap(), None, |_| {}).unwrap().summary;
+    let aware = run::run(&Prepared::new(aware.clone()).unwrap(), None, |_| {}).unwrap().summary;
     println!(
         "baseline contacts {:?}, fault-aware {:?}, fault-aware controllable pointing {:.5} deg, lost axis max {:.3} deg",
         baseline.faults.end_stop_contacts,
@@ -112,7 +112,7 @@ fn val_no_false_alarm_in_one_hour() {
     scn.controller = ControllerKind::FaultAware;
     scn.duration_s = 3600.0;
     let started = std::time::Instant::now();
-    let s = run::run(&scn, None, |_| {}).unwrap().summary;
+    let s = run::run(&Prepared::new(scn.clone()).unwrap(), None, |_| {}).unwrap().summary;
     println!("one hour in {:.1} s: false alarms {:?}, stable {}", started.elapsed().as_secs_f64(), s.faults.false_alarms, s.figures.stable);
     assert!(s.faults.false_alarms.is_empty() && s.faults.detections.is_empty());
     assert!(s.figures.stable);
@@ -170,10 +170,10 @@ fn val_f32_flight_software_tracks_f64() {
     let mut scn = scenario("fractured-strut-1.toml");
     scn.controller = ControllerKind::FaultAware;
     let dir = std::env::temp_dir().join(format!("vip-f32-{}", std::process::id()));
-    let s64 = run::run(&scn, Some(&dir.join("f64")), |_| {}).unwrap().summary;
+    let s64 = run::run(&Prepared::new(scn.clone()).unwrap(), Some(&dir.join("f64")), |_| {}).unwrap().summary;
     let p = fault_aware_params::<f32>(&scn.config, scn.fault_aware.dither_n).unwrap();
     let mut link = F32Link(FaultAwareController::new(&p).unwrap(), UnitQuaternion::identity());
-    let s32 = run::run_with(&scn, Some(&dir.join("f32")), &mut link, |_| {}).unwrap().summary;
+    let s32 = run::run_with(&Prepared::new(scn.clone()).unwrap(), Some(&dir.join("f32")), &mut link, |_| {}).unwrap().summary;
     let a = Timeseries::read_csv(&dir.join("f64").join("timeseries.csv")).unwrap();
     let b = Timeseries::read_csv(&dir.join("f32").join("timeseries.csv")).unwrap();
     let mut worst: f64 = 0.0;

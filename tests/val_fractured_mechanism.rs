@@ -13,7 +13,7 @@
 //! record (see `docs/results.md`).
 
 use fsw_sim::input::scenario::load_scenario;
-use fsw_sim::run::{self, summary};
+use fsw_sim::run::{self, Prepared, summary};
 use vip_tests::workspace_root;
 
 fn run(stroke_strut1_m: Option<f64>) -> summary::Summary {
@@ -22,7 +22,7 @@ fn run(stroke_strut1_m: Option<f64>) -> summary::Summary {
         scn.config.struts[0].params.stroke_limit_m = stroke;
     }
     scn.config.validate().unwrap();
-    let s = run::run(&scn, None, |_| {}).unwrap().summary;
+    let s = run::run(&Prepared::new(scn.clone()).unwrap(), None, |_| {}).unwrap().summary;
     println!(
         "stroke of strut 1 {:?}: stable {}, settling {:?} s, pointing max over the last 20 % {:.4} deg",
         stroke_strut1_m, s.figures.stable, s.figures.settling_time_s, s.figures.pointing_error_max_deg
@@ -33,7 +33,7 @@ fn run(stroke_strut1_m: Option<f64>) -> summary::Summary {
 #[test]
 fn val_fractured_strut_stops_decide_stability() {
     let nominal = load_scenario(&workspace_root().join("scenarios/nominal-slew.toml")).unwrap();
-    let nominal = run::run(&nominal, None, |_| {}).unwrap().summary;
+    let nominal = run::run(&Prepared::new(nominal.clone()).unwrap(), None, |_| {}).unwrap().summary;
     let with_stops = run(None);
     assert!(with_stops.figures.stable, "with its travel stops the fractured platform still settles");
     let (t_f, t_n) = (with_stops.figures.settling_time_s.unwrap(), nominal.figures.settling_time_s.unwrap());

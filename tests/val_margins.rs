@@ -5,7 +5,7 @@ use fsw_sim::fsw::fsw_params::fsw_params;
 use fsw_sim::input::failures::FailureSpec;
 use fsw_sim::input::scenario::load_scenario;
 use fsw_sim::output::plots::Timeseries;
-use fsw_sim::run;
+use fsw_sim::run::{self, Prepared};
 use vip_model::{Failure, FailureKind};
 use vip_tests::{reference, workspace_root};
 
@@ -26,7 +26,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
         scn.duration_s = 60.0;
         scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
         let out = dir.join(format!("run-{}", set.iter().map(|f| f.to_string().replace(':', "-")).collect::<String>()));
-        let summary = run::run(&scn, Some(&out), |_| {}).unwrap().summary;
+        let summary = run::run(&Prepared::new(scn.clone()).unwrap(), Some(&out), |_| {}).unwrap().summary;
         let ts = Timeseries::read_csv(&out.join("timeseries.csv")).unwrap();
         let mut reached = false;
         let mut near = false;

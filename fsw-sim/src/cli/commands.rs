@@ -59,7 +59,8 @@ pub fn modes(config: &Path, fail: &[FailureSpec], bus: BusMode, strut_model: &st
 
 /// `fsw-sim run`: runs the scenario, writes its outputs and report, prints the summary.
 pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
-    let scn = crate::input::scenario::load_scenario(scenario)?;
+    let prepared = crate::run::prepare::load(scenario)?;
+    let scn = prepared.scenario();
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(&scn.name));
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
@@ -68,7 +69,7 @@ pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_message(format!("{} ({} s)", scn.name, scn.duration_s));
-    let result = crate::run::run(&scn, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
+    let result = crate::run::run(&prepared, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
     bar.finish_and_clear();
     crate::output::report::write_report(&dir)?;
     let s = &result.summary;
@@ -116,14 +117,15 @@ pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Resul
 /// CMGs, sensors, flight software, figures of merit; no files), per strut model,
 /// median of `repeat` runs on one core.
 pub fn bench(scenario: &Path, repeat: usize) -> anyhow::Result<()> {
-    let mut scn = crate::input::scenario::load_scenario(scenario)?;
+    let mut scn = crate::run::prepare::load(scenario)?.into_scenario();
     let repeat = repeat.max(1);
     println!("{}: {} s simulated per run, step {} s, {} runs per strut model", scn.name, scn.duration_s, scn.step_s, repeat);
     for model in [StrutModel::Massless, StrutModel::TwoPiece] {
         scn.strut_model = model;
+        let prepared = crate::run::Prepared::new(scn.clone())?;
         let mut speeds = Vec::with_capacity(repeat);
         for _ in 0..repeat {
-            let r = crate::run::run(&scn, None, |_| {})?;
+            let r = crate::run::run(&prepared, None, |_| {})?;
             speeds.push(r.summary.speed_x_real_time);
         }
         speeds.sort_by(|a, b| a.total_cmp(b));
@@ -297,7 +299,7 @@ pub fn param_table(config: &Path, dither_amplitude_n: f64, out: Option<&Path>) -
 pub fn failure_table(scenario: &Path, onset_s: f64) -> anyhow::Result<()> {
     use crate::input::scenario::ControllerKind;
     use vip_model::{Failure, FailureKind};
-    let base = crate::input::scenario::load_scenario(scenario)?;
+    let base = crate::run::prepare::load(scenario)?.into_scenario();
     if !(0.0..base.duration_s).contains(&onset_s) {
         anyhow::bail!("--onset {onset_s}: must lie in [0, {}) s, the scenario's duration", base.duration_s);
     }
@@ -326,7 +328,7 @@ pub fn failure_table(scenario: &Path, onset_s: f64) -> anyhow::Result<()> {
             let mut scn = base.clone();
             scn.controller = controller;
             scn.failures = case.into_iter().collect();
-            runs.push(crate::run::run(&scn, None, |_| {})?.summary);
+            runs.push(crate::run::run(&crate::run::Prepared::new(scn)?, None, |_| {})?.summary);
         }
         let (b, a) = (&runs[0], &runs[1]);
         let label = case.map_or("none".to_string(), |f| format!("{} {}", f.kind.name(), f.strut));

@@ -13,9 +13,10 @@ use crate::link::iceoryx::{NodeSpec, SilOptions, Timing, node, plant};
 /// the outputs of `fsw-sim run` plus `sil.json` (and, in real time, the timing figures
 /// in `summary.json` and the report).
 pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Result<()> {
-    let scn = crate::input::scenario::load_scenario(scenario)?;
+    let prepared = crate::run::prepare::load(scenario)?;
+    let scn = prepared.scenario();
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(format!("{}-sil", scn.name)));
-    let mut link = plant::IoxLink::connect(&scn, scenario, opts)?;
+    let mut link = plant::IoxLink::connect(scn, scenario, opts)?;
     // Until the run ends, the directory says it is incomplete (even if this process is
     // killed): no summary.json of an earlier run, and a sil.json saying so.
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -24,7 +25,7 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
         .with_context(|| format!("writing {}", dir.join("sil.json").display()))?;
     let mode = if opts.realtime { "real time" } else { "lockstep" };
     eprintln!("sil: {} ({mode}), flight software in {}", scn.name, link.peer_description());
-    let result = crate::run::run_with(&scn, Some(&dir), &mut link, |_| {});
+    let result = crate::run::run_with(&prepared, Some(&dir), &mut link, |_| {});
     let result = match result {
         Ok(r) => r,
         Err(e) => {

@@ -363,7 +363,8 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.peer {
         return peer(a, p);
     }
-    let scn = crate::input::scenario::load_scenario(&a.scenario)?;
+    let prepared = crate::run::prepare::load(&a.scenario)?;
+    let scn = prepared.scenario();
     let n_ticks = scn.n_steps() / scn.steps_per_fsw_tick() + 1;
     let period = Duration::from_secs_f64(1.0 / scn.config.controller.fdi_rate_hz);
     let deadline = Duration::from_micros(a.deadline_us);
@@ -376,7 +377,7 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
 
     let part = |p: &str| a.only.as_deref().is_none_or(|o| o == p);
     if part("lockstep") {
-        lockstep(a, &scn, n_ticks, &strategies)?;
+        lockstep(a, &prepared, n_ticks, &strategies)?;
     }
     if part("ping-pong") {
         ping_pongs(a, &strategies)?;
@@ -387,7 +388,7 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn lockstep(a: &BenchArgs, scn: &crate::input::scenario::Scenario, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
+fn lockstep(a: &BenchArgs, scn: &crate::run::Prepared, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
     // The plant and flight software in one process, the reference.
     let started = Instant::now();
     crate::run::run(scn, None, |_| {})?;

@@ -171,9 +171,10 @@ impl FswLink for Recorder {
 /// `fsw-sim record`: runs `scenario`, writes the first `ticks` base ticks (all if
 /// `None`) to `out`.
 pub fn record(scenario: &Path, ticks: Option<u64>, out: &Path) -> anyhow::Result<()> {
-    let scn = crate::input::scenario::load_scenario(scenario)?;
-    let mut rec = Recorder::new(&scn, ticks.unwrap_or(u64::MAX))?;
-    let result = crate::run::run_with(&scn, None, &mut rec, |_| {})?;
+    let prepared = crate::run::prepare::load(scenario)?;
+    let scn = prepared.scenario();
+    let mut rec = Recorder::new(scn, ticks.unwrap_or(u64::MAX))?;
+    let result = crate::run::run_with(&prepared, None, &mut rec, |_| {})?;
     if let Some(e) = &result.summary.error {
         anyhow::bail!("{}: the run stopped early: {e}", scn.name);
     }

@@ -10,20 +10,20 @@
 //! - an **end-stop contact** starts at a base tick where some strut's end-stop force is
 //!   non-zero and was zero at the tick before; its time is counted in base ticks;
 //!   `after_detection` counts the contacts that begin after the last detection;
-//! - a **lost axis** comes with each detected fracture that leaves a mechanism
-//!   (`analysis::mechanism`); the controllable pointing error is the attitude error
-//!   without its components along the lost axes, over the same last 20 % as the
-//!   pointing error (`metrics`).
+//! - a **lost axis** comes with each detected fracture that leaves a mechanism: the
+//!   mechanism's lost axis, computed before the run (`run::prepare`); the controllable
+//!   pointing error is the attitude error without its components along the lost axes,
+//!   over the same last 20 % as the pointing error (`metrics`).
 
 use nalgebra::Vector3;
 use serde::Serialize;
 use vip_fsw::FaultKind;
 use vip_fsw::events::EventCode;
+use vip_model::Failure;
 use vip_model::dynamics::Evaluation;
-use vip_model::{Failure, StrutModel, VipConfig};
 use vip_msgs::TelemetryMsg;
 
-use crate::analysis::mechanism::mechanism;
+use crate::analysis::mechanism::Mechanism;
 use crate::run::metrics::WINDOW_FRACTION;
 
 /// One detection.
@@ -94,7 +94,9 @@ pub struct FaultFigures {
 /// The tracker.
 pub struct FaultTracker {
     failures: Vec<Failure>,
-    cfg: VipConfig,
+    /// The axis each fracture of the scenario that leaves a mechanism loses, taken
+    /// into `lost` when it is detected.
+    lost_if_detected: Vec<LostAxis>,
     duration_s: f64,
     tick_s: f64,
     detections: Vec<Detection>,
@@ -110,11 +112,12 @@ pub struct FaultTracker {
 }
 
 impl FaultTracker {
-    /// A tracker for a run of `duration_s` with base tick `tick_s`.
-    pub fn new(cfg: &VipConfig, failures: &[Failure], duration_s: f64, tick_s: f64) -> Self {
+    /// A tracker for a run with `failures` of `duration_s` with base tick `tick_s`;
+    /// `mechanisms` are those of the fractured struts among the failures.
+    pub fn new(failures: &[Failure], mechanisms: &[Mechanism], duration_s: f64, tick_s: f64) -> Self {
         Self {
             failures: failures.to_vec(),
-            cfg: cfg.clone(),
+            lost_if_detected: mechanisms.iter().map(|m| LostAxis { strut: m.strut, axis: m.lost_axis }).collect(),
             duration_s,
             tick_s,
             detections: Vec::new(),
@@ -153,9 +156,9 @@ impl FaultTracker {
                     });
                     self.last_detection_s = Some(t_s);
                     if kind == FaultKind::Fractured
-                        && let Ok(Some(m)) = mechanism(&self.cfg, StrutModel::Massless, strut)
+                        && let Some(l) = self.lost_if_detected.iter().find(|l| l.strut == strut)
                     {
-                        self.lost.push(LostAxis { strut, axis: m.lost_axis });
+                        self.lost.push(l.clone());
                     }
                 }
                 _ => self.false_alarms.push(FalseAlarm { strut, kind: kind.name(), at_s: t }),

@@ -10,9 +10,14 @@
 //! sensors sample the plant, the flight software steps once and its gimbal-rate
 //! command is held until the next tick (zero-order hold). The figures of merit are
 //! sampled at the base tick; the time series is written at the output rate.
+//!
+//! Before the loop, [`prepare`] checks the step against the dynamics and computes the
+//! mechanisms of the scenario's fractures: the loop takes a [`Prepared`] scenario and
+//! calls no analysis while it runs.
 
 pub mod fault_metrics;
 pub mod metrics;
+pub mod prepare;
 pub mod summary;
 
 use std::fs::File;
@@ -28,9 +33,9 @@ use vip_model::dynamics::Evaluation;
 use vip_model::sensors::{Measurements, SensorSuite};
 use vip_model::{Inputs, Plant, PlantState};
 
-use crate::input::scenario::Scenario;
 use crate::link::{FswLink, InProcess};
 use crate::run::metrics::Metrics;
+pub use crate::run::prepare::Prepared;
 use summary::{FailureRecord, Summary, lost_axes_note, verdict};
 
 /// The time-series columns, in order (strut and gimbal columns expanded).
@@ -101,14 +106,22 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-/// Runs `scn` in one process. With `out`, writes `timeseries.csv` and `summary.json`
-/// there (the caller adds plots and the report). `progress` is called with the fraction done.
-pub fn run(scn: &Scenario, out: Option<&Path>, progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
-    run_with(scn, out, &mut InProcess::new(scn)?, progress)
+/// Runs the scenario of `prepared` in one process. With `out`, writes `timeseries.csv`
+/// and `summary.json` there (the caller adds plots and the report). `progress` is
+/// called with the fraction done.
+pub fn run(prepared: &Prepared, out: Option<&Path>, progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+    run_with(prepared, out, &mut InProcess::new(prepared.scenario())?, progress)
 }
 
-/// Runs `scn` with the flight software behind `fsw`: the plant side of [`run`].
-pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+/// Runs the scenario of `prepared` with the flight software behind `fsw`: the plant
+/// side of [`run`].
+pub fn run_with(
+    prepared: &Prepared,
+    out: Option<&Path>,
+    fsw: &mut dyn FswLink,
+    mut progress: impl FnMut(f64),
+) -> anyhow::Result<RunResult> {
+    let scn = prepared.scenario();
     let cfg = &scn.config;
     let h = scn.step_s;
     let started = Instant::now();
@@ -152,7 +165,7 @@ pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut p
     let mut rate_cmd = [0.0; 4];
     // Strut actuator forces, held like the gimbal rates (the fault-aware monitor's dither).
     let mut strut_cmd = [0.0; vip_model::consts::MAX_STRUTS];
-    let mut faults = crate::run::fault_metrics::FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz);
+    let mut faults = crate::run::fault_metrics::FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz);
     let mut band_sq = 0.0;
     let mut band_n = 0u32;
     let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
