@@ -14,6 +14,18 @@
 //! the mode the controller just took) are the ones the ground and the controller need;
 //! the count tells the ground exactly how many older ones it lost. Nothing is lost
 //! silently and nothing panics (a zero-capacity log counts every push as overwritten).
+//!
+//! **Why a hand-written ring, not `heapless::Deque`.** Cost is no reason: with the log
+//! on a `Deque` (push: `push_back`, on a full log `pop_front` then `push_back`),
+//! `firmware/run` measured the same worst tick, 20 440 instructions (the reconfigure
+//! tick, which pushes events), as with this ring. The monitor tick's median stayed at
+//! 5 840. Flash grew by 128 bytes and the controller by 8 bytes (8-entry log, before
+//! the log's capacity became `EVENT_LOG_CAPACITY`). The ring stays because
+//! `heapless::Deque::new` refuses `N = 0` at compile time, while this log's contract
+//! includes the zero-capacity log: it stores nothing and counts every push as
+//! overwritten (a `FaultAwareController<T, 0>` that keeps no events). A `Deque` would
+//! also stop the log being `Copy`. The FDI's sample windows, which need no zero
+//! capacity, are `heapless::Deque`s ([`fdi`](crate::fdi)).
 
 use core::fmt;
 

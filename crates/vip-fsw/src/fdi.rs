@@ -554,37 +554,49 @@ pub struct FdiTelemetry {
     pub events_overwritten: u64,
 }
 
-/// Fixed-capacity ring of the newest `len` values (`len <= N`).
-#[derive(Debug, Clone, Copy)]
+/// A sample window: the newest values, at most `N`, in a [`heapless::Deque`]. A push on
+/// a full window drops the oldest value first. [`Ring::newest`] yields values oldest
+/// first, the order in which every window sum of this module is accumulated, so the
+/// sums round exactly as they did over the hand-written ring this replaced.
+#[derive(Debug, Clone)]
 struct Ring<X, const N: usize> {
-    buf: [X; N],
-    next: usize,
-    len: usize,
+    buf: heapless::Deque<X, N>,
 }
 
 impl<X: Copy, const N: usize> Ring<X, N> {
-    fn new(fill: X) -> Self {
-        Self { buf: [fill; N], next: 0, len: 0 }
+    /// An empty window. `_fill` is unused (a deque holds no filler values); the
+    /// hand-written ring took one.
+    fn new(_fill: X) -> Self {
+        Self { buf: heapless::Deque::new() }
     }
 
+    /// Appends `x`, dropping the oldest value when the window is full.
     fn push(&mut self, x: X) {
-        if let Some(s) = self.buf.get_mut(self.next) {
-            *s = x;
+        if self.buf.is_full() {
+            let _ = self.buf.pop_front();
         }
-        self.next = self.next.saturating_add(1).checked_rem(N).unwrap_or(0);
-        self.len = self.len.saturating_add(1).min(N);
+        let _ = self.buf.push_back(x);
     }
 
+    /// Values held.
+    fn len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Empties the window.
     fn clear(&mut self) {
-        self.len = 0;
+        self.buf.clear();
     }
 
-    /// The newest `n` (at most `len`), oldest first.
+    /// The newest `n` (at most `len`), oldest first: the tail of the deque's two
+    /// in-order slices.
     fn newest(&self, n: usize) -> impl Iterator<Item = &X> + '_ {
-        let n = n.min(self.len);
-        // Oldest of them sits n slots behind `next`.
-        let start = self.next.saturating_add(N).saturating_sub(n);
-        (0..n).filter_map(move |j| start.saturating_add(j).checked_rem(N).and_then(|k| self.buf.get(k)))
+        let (old, new) = self.buf.as_slices();
+        let from_new = n.min(new.len());
+        let from_old = n.saturating_sub(from_new).min(old.len());
+        let old = old.get(old.len().saturating_sub(from_old)..).unwrap_or(&[]);
+        let new = new.get(new.len().saturating_sub(from_new)..).unwrap_or(&[]);
+        old.iter().chain(new.iter())
     }
 }
 
@@ -637,7 +649,7 @@ impl<T: RealField + Copy> Isolation<T> {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Monitor<T> {
     raw: Ring<RawSample<T>, FDI_RATE_FIT_LEN>,
     res: Ring<ResidualSample<T>, FDI_MAX_WINDOW>,
@@ -671,7 +683,7 @@ impl<T: RealField + Copy> Monitor<T> {
 }
 
 /// The strut FDI. See the [module docs](self).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct StrutFdi<T> {
     params: FdiParams<T>,
     sigma_r: [T; MAX_STRUTS],
@@ -712,7 +724,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
             params: *params,
             sigma_r: core::array::from_fn(|i| params.residual_sigma_n(i)),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
-            monitors: [Monitor::new(); MAX_STRUTS],
+            monitors: core::array::from_fn(|_| Monitor::new()),
             dither_table: usize::try_from(params.dither.period_ticks)
                 .is_ok_and(|p| p <= DITHER_TABLE_TICKS)
                 .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
@@ -857,13 +869,13 @@ impl<T: RealField + Copy> StrutFdi<T> {
         if !m.latched() {
             let u = saturate(u, sp.actuator_force_limit_n);
             m.raw.push(RawSample { dl, f, u });
-            if m.raw.len >= FDI_RATE_FIT_LEN {
+            if m.raw.len() >= FDI_RATE_FIT_LEN {
                 let r = residual(&m.raw, &sp, p.sample_rate_hz);
                 m.report.residual_n = r.r;
                 m.res.push(r);
             }
             let w = p.residual_window_ticks;
-            let exceed = if m.res.len >= w {
+            let exceed = if m.res.len() >= w {
                 let (mut e, mut ru, mut uu) = (T::zero(), T::zero(), T::zero());
                 for s in m.res.newest(w) {
                     let x = s.r / sigma_r;
