@@ -29,16 +29,15 @@ use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
 use panic_halt as _;
 #[cfg(not(feature = "panic-halt"))]
 use panic_semihosting as _;
+use vip_fsw::consts::EVENT_LOG_CAPACITY;
 use vip_fsw::events::Event;
 use vip_fsw::{ActuatorCommand, FaultAwareController, FaultKind, SensorFrame};
 
 use cycles::Clock;
 
-/// Event-log capacity (the firmware drains it every tick, so a few suffice).
-const LOG: usize = 8;
-
-/// The controller as the firmware runs it.
-type Fsw = FaultAwareController<f32, LOG>;
+/// The controller as the firmware runs it: `f32`, the flight software's event-log
+/// capacity (the same as the host's, so both overwrite alike).
+type Fsw = FaultAwareController<f32, EVENT_LOG_CAPACITY>;
 
 /// The streams (NUL-terminated paths relative to the emulator's working directory,
 /// `firmware/`), written by `firmware/run`.

@@ -14,8 +14,24 @@ pub const MAX_STRUTS: usize = 8;
 pub const MIN_STRUTS: usize = 6;
 /// Number of control moment gyros in the cluster.
 pub const NUM_CMGS: usize = 4;
-/// Capacity of the event log (the FDI's events; a full log is counted, not a panic).
-pub const EVENT_LOG_CAPACITY: usize = 32;
+/// Capacity of the event log, events: the default `LOG` of
+/// [`FaultAwareController`](crate::fault_aware::FaultAwareController) and `N` of
+/// [`EventLog`](crate::events::EventLog), the one value the firmware and the host use
+/// (a full log overwrites its oldest event and counts it, never a panic).
+///
+/// Why 16, two telemetry messages' worth: the caller drains the log every base tick,
+/// the host into one telemetry message of at most `vip_msgs::EVENT_CAPACITY` = 8
+/// entries. A tick logs at most `2 n + 1` events on `n` struts: one FDI event per strut
+/// (a strut's sample yields at most one), one `AxisLost` per strut whose fracture is
+/// confirmed that tick and leaves a mechanism, and one `ModeChange`. That is 13 on the
+/// six-strut reference platform: its worst tick fits, and what one message cannot carry
+/// waits for the next. Only eight struts all confirmed fractured in one tick (17) would
+/// overwrite one event, counted. RAM decides against more: an entry is 24 bytes in
+/// `f32`, and each one costs three times that in the firmware's stack high-water (the
+/// controller and two temporaries while it is built). With 32 entries `firmware/run`
+/// measured 13 888 bytes of stack, beyond the 10 % margin of `firmware/budget.toml`;
+/// with 16, 12 736 bytes, and static RAM plus stack stay under the 16 KiB aim.
+pub const EVENT_LOG_CAPACITY: usize = 16;
 
 /// Tolerance on the norm of a star-tracker quaternion: a sample with `|‖q‖ - 1|`
 /// above this is rejected as corrupt (a healthy sample is unit to rounding; f32

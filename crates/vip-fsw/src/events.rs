@@ -31,6 +31,8 @@ use core::fmt;
 
 use nalgebra::RealField;
 
+use crate::consts::EVENT_LOG_CAPACITY;
+
 /// `Event::strut` of an event that concerns no particular strut.
 pub const NO_STRUT: u8 = 0;
 
@@ -175,10 +177,10 @@ impl fmt::Display for DrainError {
 
 impl core::error::Error for DrainError {}
 
-/// A ring buffer of at most `N` events, oldest first. See the [module docs](self) for
-/// the full-log policy.
+/// A ring buffer of at most `N` events ([`EVENT_LOG_CAPACITY`] unless said otherwise),
+/// oldest first. See the [module docs](self) for the full-log policy.
 #[derive(Debug, Clone, Copy)]
-pub struct EventLog<T, const N: usize> {
+pub struct EventLog<T, const N: usize = EVENT_LOG_CAPACITY> {
     buf: [Event<T>; N],
     /// Slot of the oldest event.
     head: usize,

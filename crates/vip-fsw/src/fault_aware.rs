@@ -12,12 +12,13 @@
 //! The failure set only grows: an isolated failure is latched by the FDI, and the law a
 //! set selects is defined for any set ([`reconfig`](crate::reconfig)). The attitude law
 //! runs at the attitude rate; the monitor and the event log at the base rate. Everything
-//! is fixed-size: the event log holds `LOG` entries (the oldest is overwritten and
-//! counted when telemetry does not drain it in time).
+//! is fixed-size: the event log holds `LOG` entries, by default
+//! [`EVENT_LOG_CAPACITY`] (the oldest is overwritten and counted when telemetry does not
+//! drain it in time).
 
 use nalgebra::{RealField, Vector3};
 
-use crate::consts::MAX_STRUTS;
+use crate::consts::{EVENT_LOG_CAPACITY, MAX_STRUTS};
 use crate::controller::BaselineController;
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::fdi::{FaultKind, FdiParamError, FdiParams, StrutDecision, StrutFdi};
@@ -94,10 +95,10 @@ impl<T: RealField + Copy> Default for FaultAwareTelemetry<T> {
     }
 }
 
-/// The fault-aware controller, with an event log of `LOG` entries. See the
-/// [module docs](self).
+/// The fault-aware controller, with an event log of `LOG` entries
+/// ([`EVENT_LOG_CAPACITY`] unless said otherwise). See the [module docs](self).
 #[derive(Debug, Clone)]
-pub struct FaultAwareController<T, const LOG: usize> {
+pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     base: BaselineController<T>,
     fdi: StrutFdi<T>,
     table: ReconfigTable<T>,

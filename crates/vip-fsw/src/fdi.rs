@@ -1078,7 +1078,7 @@ mod tests {
     fn debounce_needs_consecutive_failures() {
         let p = FdiParams { debounce_ticks: 3, ..params() };
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 8>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(7);
         let u = [0.0; MAX_STRUTS];
         for tick in 0..100 {
@@ -1107,11 +1107,11 @@ mod tests {
     fn sensor_faults_are_not_strut_faults() {
         let p = params();
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 16>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(99);
         let u = [0.0; MAX_STRUTS];
         let mut tick = 0;
-        let mut run = |fdi: &mut StrutFdi<f64>, log: &mut EventLog<f64, 16>, edit: &dyn Fn(&mut SensorFrame<f64>)| {
+        let mut run = |fdi: &mut StrutFdi<f64>, log: &mut EventLog<f64, EVENT_LOG_CAPACITY>, edit: &dyn Fn(&mut SensorFrame<f64>)| {
             let mut fr = frame(tick, |_, _| 0.0, &u, &mut noise);
             edit(&mut fr);
             fdi.step(&fr, &u, log);
@@ -1155,7 +1155,7 @@ mod tests {
     fn stuck_is_told_from_fractured() {
         let p = FdiParams { dither: DitherParams { amplitude_n: 0.5, period_ticks: 4 }, ..params() };
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 8>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(5);
         for tick in 0..100u64 {
             let u = p.dither_command(tick);
