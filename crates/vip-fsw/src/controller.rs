@@ -41,7 +41,7 @@ use nalgebra::{RealField, UnitQuaternion, Vector3};
 use crate::estimator::{AttitudeEstimator, EstimatorTelemetry};
 use crate::frame::{ActuatorCommand, Mode, SensorFrame};
 use crate::params::{FswParams, ParamError};
-use crate::steering::CmgCluster;
+use crate::steering::CmgSteering;
 
 /// Per-axis PD gains (bus axes).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,7 +131,7 @@ pub struct AttitudeContext<T> {
 #[derive(Debug, Clone, Copy)]
 pub struct BaselineController<T> {
     gains: PdGains<T>,
-    cluster: CmgCluster<T>,
+    steering: CmgSteering<T>,
     estimator: AttitudeEstimator<T>,
     /// Base ticks per attitude period, >= 1.
     divisor: u64,
@@ -154,7 +154,7 @@ impl<T: RealField + Copy> BaselineController<T> {
         let divisor = u64::from(params.attitude_divisor()?).max(1);
         Ok(Self {
             gains: PdGains::design(params),
-            cluster: CmgCluster::new(&params.cmg),
+            steering: CmgSteering::new(&params.cmg),
             estimator: AttitudeEstimator::new(params),
             divisor,
             target: UnitQuaternion::identity(),
@@ -186,9 +186,9 @@ impl<T: RealField + Copy> BaselineController<T> {
         self.divisor
     }
 
-    /// The cluster model the steering uses.
-    pub fn cluster(&self) -> &CmgCluster<T> {
-        &self.cluster
+    /// The steering law with the CMG cluster's geometry as it knows it.
+    pub fn steering(&self) -> &CmgSteering<T> {
+        &self.steering
     }
 
     /// The attitude estimator.
@@ -300,10 +300,10 @@ impl<T: RealField + Copy> BaselineController<T> {
         }
         // The spin axes once for the momentum and the steering (the trigonometry is the
         // costliest part of the law on a single-precision FPU).
-        let spin = self.cluster.spin_axes(&angles);
-        let h = self.cluster.momentum_from_spin_axes(&spin);
+        let spin = self.steering.spin_axes(&angles);
+        let h = self.steering.momentum_from_spin_axes(&spin);
         let hdot_cmd = -torque - omega_up.cross(&h);
-        match self.cluster.steer_from_spin_axes(&spin, &hdot_cmd) {
+        match self.steering.steer_from_spin_axes(&spin, &hdot_cmd) {
             Ok(out) => {
                 if out.rate_scale < T::one() {
                     inc(&mut self.telemetry.rate_limited);

@@ -50,7 +50,7 @@ pub use fdi::{FaultKind, FdiParamError, FdiParams, SensorFaultKind, StrutDecisio
 pub use frame::{ActuatorCommand, Mode, SensorFrame};
 pub use params::{CmgParams, FswParams, ParamError};
 pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
-pub use steering::{CmgCluster, SteeringError, SteeringOutput};
+pub use steering::{CmgSteering, SteeringError, SteeringOutput};
 
 /// The baseline controller in single precision (the onboard build).
 pub type BaselineControllerF32 = BaselineController<f32>;

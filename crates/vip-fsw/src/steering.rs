@@ -65,9 +65,13 @@ pub struct SteeringOutput<T> {
     pub rate_scale: T,
 }
 
-/// The cluster geometry with the steering law's parameters.
+/// The steering law of the four-CMG cluster: the cluster's geometry as the flight
+/// software knows it (gimbal axes, spin axes at zero, rotor momentum; up frame) with the
+/// law's parameters (gimbal-rate limit, singularity-robust `lambda0` and `mu`). Not the
+/// plant's CMGs (`vip_model::cmg::CmgCluster`, loads and imbalance): this is what the
+/// flight software computes with.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CmgCluster<T> {
+pub struct CmgSteering<T> {
     g: [Vector3<T>; NUM_CMGS],
     s0: [Vector3<T>; NUM_CMGS],
     /// `g_j x s0_j`.
@@ -106,8 +110,8 @@ pub fn solve3<T: RealField + Copy>(m: &Matrix3<T>, b: &Vector3<T>) -> Option<Vec
     y.iter().all(|v| v.is_finite()).then_some(y)
 }
 
-impl<T: RealField + Copy> CmgCluster<T> {
-    /// The cluster of validated parameters (axes are renormalised here; see
+impl<T: RealField + Copy> CmgSteering<T> {
+    /// The steering law of validated parameters (axes are renormalised here; see
     /// [`FswParams::validate`](crate::params::FswParams::validate)).
     pub fn new(p: &CmgParams<T>) -> Self {
         let g = p.gimbal_axes_up.map(|v| v.normalize());
@@ -141,7 +145,7 @@ impl<T: RealField + Copy> CmgCluster<T> {
         s
     }
 
-    /// Cluster momentum from the spin axes [`CmgCluster::spin_axes`] returned, N m s.
+    /// Cluster momentum from the spin axes [`CmgSteering::spin_axes`] returned, N m s.
     pub fn momentum_from_spin_axes(&self, spin_axes: &[Vector3<T>; NUM_CMGS]) -> Vector3<T> {
         spin_axes.iter().fold(Vector3::zeros(), |acc, s| acc + s) * self.h0
     }
@@ -156,7 +160,7 @@ impl<T: RealField + Copy> CmgCluster<T> {
         self.torque_matrix_from_spin_axes(&self.spin_axes(angles_rad))
     }
 
-    /// [`CmgCluster::torque_matrix`] from the spin axes.
+    /// [`CmgSteering::torque_matrix`] from the spin axes.
     fn torque_matrix_from_spin_axes(&self, s: &[Vector3<T>; NUM_CMGS]) -> Matrix3x4<T> {
         let mut a = Matrix3x4::zeros();
         for ((mut col, g), s) in a.column_iter_mut().zip(self.g.iter()).zip(s.iter()) {
@@ -174,8 +178,8 @@ impl<T: RealField + Copy> CmgCluster<T> {
         self.steer_from_spin_axes(&self.spin_axes(angles_rad), hdot_cmd_up_nm)
     }
 
-    /// [`CmgCluster::steer`] from the spin axes of the gimbal angles
-    /// ([`CmgCluster::spin_axes`] of finite angles), so that a caller that also needs
+    /// [`CmgSteering::steer`] from the spin axes of the gimbal angles
+    /// ([`CmgSteering::spin_axes`] of finite angles), so that a caller that also needs
     /// the momentum evaluates the trigonometry once.
     pub fn steer_from_spin_axes(
         &self,
@@ -220,7 +224,7 @@ mod tests {
     /// `A delta' = h'_cmd / h0` up to the SR bias `lambda / (sigma_min + lambda)` (plus
     /// rounding `tol`), the identity `A delta' = h - lambda (A A^T + lambda I)^-1 h` exactly.
     fn reproduces_command<T: RealField + Copy>(tol: f64) {
-        let cl = CmgCluster::new(&reference_params::<T>().cmg);
+        let cl = CmgSteering::new(&reference_params::<T>().cmg);
         let h0 = cl.rotor_momentum_nms();
         for angles in poses::<T>() {
             for hdot in [v::<T>(1.0, 0.0, 0.0), v(0.0, -2.0, 0.0), v(0.0, 0.0, 0.5), v(0.3, -0.4, 1.2)] {
@@ -258,7 +262,7 @@ mod tests {
     fn steering_pseudo_inverse_exact() {
         let mut p = reference_params::<f64>().cmg;
         p.sr_lambda0 = 0.0;
-        let cl = CmgCluster::new(&p);
+        let cl = CmgSteering::new(&p);
         let angles = [0.3, -0.2, 0.5, -0.1];
         let hdot = Vector3::new(0.3, -0.4, 1.2);
         let out = cl.steer(&angles, &hdot).unwrap();
@@ -268,7 +272,7 @@ mod tests {
     }
 
     fn rate_limit<T: RealField + Copy>(tol: f64) {
-        let cl = CmgCluster::new(&reference_params::<T>().cmg);
+        let cl = CmgSteering::new(&reference_params::<T>().cmg);
         let limit = f(cl.gimbal_rate_limit_rad_s());
         for angles in poses::<T>() {
             // 500 N m asks for gimbal rates far above 1.5 rad/s.
@@ -302,7 +306,7 @@ mod tests {
         let half_pi = core::f64::consts::FRAC_PI_2;
         let angles = [half_pi; 4];
         let p = reference_params::<f64>().cmg;
-        let cl = CmgCluster::new(&p);
+        let cl = CmgSteering::new(&p);
         let h = cl.momentum_nms(&angles);
         assert!((h - Vector3::new(0.0, 0.0, 4.0 * 20.0 * 0.816497)).norm() < 1e-4, "h = {h}");
         let out = cl.steer(&angles, &Vector3::new(0.0, 0.0, 1.0)).unwrap();
@@ -312,12 +316,12 @@ mod tests {
         // Without the SR term the solve is refused, not a panic.
         let mut p0 = p;
         p0.sr_lambda0 = 0.0;
-        assert_eq!(CmgCluster::new(&p0).steer(&angles, &Vector3::new(0.0, 0.0, 1.0)), Err(SteeringError::Singular));
+        assert_eq!(CmgSteering::new(&p0).steer(&angles, &Vector3::new(0.0, 0.0, 1.0)), Err(SteeringError::Singular));
     }
 
     #[test]
     fn steering_refuses_non_finite() {
-        let cl = CmgCluster::new(&reference_params::<f32>().cmg);
+        let cl = CmgSteering::new(&reference_params::<f32>().cmg);
         assert_eq!(cl.steer(&[f32::NAN, 0.0, 0.0, 0.0], &Vector3::zeros()), Err(SteeringError::NonFiniteInput));
         assert_eq!(cl.steer(&[0.0; 4], &Vector3::new(0.0, f32::INFINITY, 0.0)), Err(SteeringError::NonFiniteInput));
         // The largest finite command is either refused or bounded, never non-finite.
@@ -341,7 +345,7 @@ mod tests {
     /// `t_j = d s_j / d delta_j`: the torque matrix is the derivative of the momentum.
     #[test]
     fn torque_matrix_is_momentum_jacobian() {
-        let cl = CmgCluster::new(&reference_params::<f64>().cmg);
+        let cl = CmgSteering::new(&reference_params::<f64>().cmg);
         let angles = [0.3, -0.2, 0.5, -0.1];
         let a = cl.torque_matrix(&angles);
         let eps = 1e-6;
