@@ -141,7 +141,7 @@ pub struct BaselineController<T> {
     last_period: Option<u64>,
     /// Last valid up-platform rate, up frame, rad/s.
     omega_up_rad_s: Option<Vector3<T>>,
-    /// The held command.
+    /// The last command, held between attitude ticks and answered to a repeated tick.
     command: ActuatorCommand<T>,
     telemetry: ControllerTelemetry<T>,
 }

@@ -163,7 +163,7 @@ impl<T: RealField + Copy> AttitudeEstimator<T> {
         self.omega_rad_s
     }
 
-    /// The counters.
+    /// Counters of the samples the estimator used, refused and bridged (saturating).
     pub fn telemetry(&self) -> &EstimatorTelemetry {
         &self.telemetry
     }

@@ -31,9 +31,9 @@ use crate::reconfig::{HoldInputs, ReconfigError, ReconfigTable, degraded_torque}
 pub struct FaultAwareParams<T> {
     /// The attitude law, estimator and steering.
     pub base: FswParams<T>,
-    /// The strut monitor.
+    /// The strut monitor's parameters (noise, windows, thresholds, dither).
     pub fdi: FdiParams<T>,
-    /// The reconfiguration table.
+    /// The degraded law of each strut's fracture and the mechanism hold's limit.
     pub table: ReconfigTable<T>,
     /// Add the FDI's dither to the healthy struts' actuator commands.
     pub dither: bool,
@@ -42,11 +42,11 @@ pub struct FaultAwareParams<T> {
 /// Why the fault-aware controller could not be built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultAwareError {
-    /// The attitude parameters.
+    /// The attitude law's, estimator's or steering's parameters were refused.
     Params(ParamError),
-    /// The strut monitor's parameters.
+    /// The strut monitor's parameters were refused.
     Fdi(FdiParamError),
-    /// The reconfiguration table.
+    /// The reconfiguration table was refused.
     Table(ReconfigError),
     /// The monitor, the table and the frames disagree on the strut count.
     StrutCount,
@@ -74,7 +74,7 @@ pub struct FaultAwareTelemetry<T> {
     pub confirmed_tick: [Option<u64>; MAX_STRUTS],
     /// Lost bus attitude axes (unit, bus frame), first `n_lost_axes` used.
     pub lost_axes: [Vector3<T>; 3],
-    /// How many.
+    /// Entries of `lost_axes` in use, 0 to 3.
     pub n_lost_axes: u8,
     /// Mechanisms the law holds.
     pub mechanisms_held: u8,
@@ -151,7 +151,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         &self.base
     }
 
-    /// The strut monitor.
+    /// The strut monitor (its decisions, reports and counters).
     pub fn fdi(&self) -> &StrutFdi<T> {
         &self.fdi
     }

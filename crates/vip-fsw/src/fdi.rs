@@ -176,7 +176,8 @@ pub struct FdiParams<T> {
     pub length_range_margin_m: T,
     /// `|f|` beyond this is a sensor fault, N.
     pub force_range_max_n: T,
-    /// The dither.
+    /// The known dither through the strut actuators that makes the failures
+    /// observable (amplitude N, period base ticks; see the [module docs](self)).
     pub dither: DitherParams<T>,
 }
 
@@ -185,17 +186,20 @@ pub struct FdiParams<T> {
 pub enum FdiParamError {
     /// NaN or infinite.
     NotFinite {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// Must be strictly positive.
     NotPositive {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// Must not be negative.
     Negative {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// A field of strut index `strut` (0-based) is not finite or not in range.
@@ -209,7 +213,8 @@ pub enum FdiParamError {
     StrutCount,
     /// A window or count outside its range.
     OutOfRange {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"residual_window_ticks"`
+        /// or `"dither.period_ticks"`.
         name: &'static str,
     },
     /// The dither amplitude exceeds a strut's actuator limit.
@@ -302,7 +307,7 @@ impl<T: RealField + Copy> FdiParams<T> {
         self.frozen_length_threshold = chi_square_bound(k.saturating_sub(1), x, T::one());
     }
 
-    /// The used struts.
+    /// The parameters of the struts in use, the first `n_struts` of `struts`.
     pub fn used_struts(&self) -> &[StrutFdiParams<T>] {
         self.struts.get(..usize::from(self.n_struts)).unwrap_or(&self.struts)
     }
@@ -505,7 +510,8 @@ impl StrutDecision {
 /// What the FDI reports of one strut.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StrutReport<T> {
-    /// The decision.
+    /// Where the strut stands now: healthy, suspect, isolated (fractured or stuck,
+    /// latched) or not judged for a sensor fault.
     pub decision: StrutDecision,
     /// Tick of the detection (the last one, if cleared and detected again).
     pub detected_tick: Option<u64>,
@@ -734,7 +740,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
     }
 
-    /// The parameters.
+    /// The validated parameters this FDI was built with (windows, thresholds, dither).
     pub fn params(&self) -> &FdiParams<T> {
         &self.params
     }

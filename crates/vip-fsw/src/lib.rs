@@ -5,18 +5,24 @@
 //! (`f32` on the Cortex-M4F, `f64` on the host; see the `*F32`/`*F64` aliases).
 //!
 //! ```text
-//!   controller   BaselineController::step(&SensorFrame) -> ActuatorCommand, at the base rate
-//!     |     \      schedule by tick division; PD on the quaternion error every N ticks
-//!     |      \
-//!   estimator  steering     gyro propagation + star-tracker complementary filter |
-//!     |          |          CMG geometry, singularity-robust inverse, rate limit
-//!   frame, params (validated), consts
-//!
-//!   fdi          strut FDI at the base rate: force-law residual, windowed tests, dither; events
+//!   fault_aware   FaultAwareController::step(&SensorFrame) -> ActuatorCommand, at the base rate:
+//!    |   |   \       the strut monitor every tick; on a confirmed failure the mode turns
+//!    |   |    \      Degraded and the law is reshaped; the FDI dither on the healthy struts
+//!    |   |   reconfig      gains table per fractured strut (from the ground), mechanism hold,
+//!    |   |                 the degraded torque law
+//!    |  fdi ----> events   strut FDI: sensor checks, force-law residual, windowed tests,
+//!    |                     isolation (fractured | stuck), dither; events into the fixed-
+//!    |                     capacity log (EVENT_LOG_CAPACITY) that the caller drains
+//!   controller    BaselineController: schedule by tick division; PD on the quaternion
+//!    |     \       error every N ticks (its strut force commands are zero)
+//!   estimator  steering    gyro propagation + star-tracker complementary filter |
+//!    |          |          CmgSteering: CMG geometry, singularity-robust inverse, rate limit
+//!   frame, params (validated), consts (capacities, rates, tolerances)
 //! ```
 //!
-//! The fault-aware controller and the strut FDI build on these layers later; the
-//! baseline controller here is fault-unaware (strut force commands are zero).
+//! A module uses only those below it. The baseline controller alone is fault-unaware;
+//! the fault-aware controller wraps it with the strut FDI, the event log and the
+//! reconfiguration, and is what the firmware and the host's closed loop run.
 //!
 //! **Contract.** Time and storage come from the caller: the step reads no clock, does no
 //! I/O and never allocates (checked by `tests/fsw_alloc.rs`). No code path of this crate

@@ -59,22 +59,26 @@ pub struct FswParams<T> {
 pub enum ParamError {
     /// NaN or infinite.
     NotFinite {
-        /// The field.
+        /// Path of the offending field in [`FswParams`], e.g. `"rate_hz"` or
+        /// `"cmg.sr_mu"`.
         name: &'static str,
     },
     /// Must be strictly positive.
     NotPositive {
-        /// The field.
+        /// Path of the offending field in [`FswParams`], e.g. `"rate_hz"` or
+        /// `"cmg.sr_mu"`.
         name: &'static str,
     },
     /// Must not be negative.
     Negative {
-        /// The field.
+        /// Path of the offending field in [`FswParams`], e.g. `"rate_hz"` or
+        /// `"cmg.sr_mu"`.
         name: &'static str,
     },
     /// An axis of CMG `cmg` (0-based) is not a unit vector.
     NotUnit {
-        /// The field.
+        /// Path of the axis array in [`FswParams`]: `"cmg.gimbal_axes_up"` or
+        /// `"cmg.spin_axes_at_zero_up"`.
         name: &'static str,
         /// CMG index, 0-based.
         cmg: u8,

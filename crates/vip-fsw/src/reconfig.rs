@@ -101,7 +101,8 @@ pub struct ReconfigTable<T> {
     pub n_struts: u8,
     /// Natural lengths `l0`, m.
     pub natural_length_m: [T; MAX_STRUTS],
-    /// The fracture entries.
+    /// What a fracture of each strut does to the law, by strut index (first `n_struts`
+    /// used).
     pub fractured: [FractureGains<T>; MAX_STRUTS],
     /// Largest torque the mechanism hold may ask, N m (beyond, it is scaled down).
     pub hold_torque_limit_nm: T,

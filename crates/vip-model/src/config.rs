@@ -179,9 +179,11 @@ pub struct VipConfig {
     pub struts: Vec<StrutConfig, MAX_STRUTS>,
     /// The CMG cluster.
     pub cmg: CmgClusterConfig,
-    /// The controller.
+    /// Design values of the flight software's loops: attitude bandwidth, damping and
+    /// rate, strut-monitor rate.
     pub controller: ControllerConfig,
-    /// The sensors.
+    /// Rates and noise levels of the star tracker, the gyros, the strut encoders and
+    /// load cells.
     pub sensors: SensorConfig,
 }
 

@@ -88,21 +88,21 @@ pub struct Failure {
 pub enum FailureError {
     /// No strut has this id.
     UnknownStrut {
-        /// The id asked for.
+        /// The strut id (1-based) asked for.
         strut: u8,
         /// Number of struts of the platform.
         n_struts: u8,
     },
     /// The strut already has a failure scheduled (a strut cannot be both).
     AlreadyScheduled {
-        /// The strut.
+        /// Id (1-based) of the strut asked for.
         strut: u8,
         /// The kind already scheduled.
         kind: FailureKind,
     },
     /// The onset time is negative or not finite.
     BadOnset {
-        /// The strut.
+        /// Id (1-based) of the strut asked for.
         strut: u8,
         /// The onset time given, s.
         at_s: f64,

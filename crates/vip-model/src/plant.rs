@@ -23,7 +23,8 @@ use crate::strut::StrutModel;
 pub enum StepError {
     /// The dynamics could not be evaluated.
     Dynamics {
-        /// The error.
+        /// Why the dynamics refused the state (dependent stuck-strut constraints, a
+        /// mass matrix not positive definite).
         error: DynamicsError,
         /// Simulation time, s.
         time_s: f64,
@@ -100,12 +101,12 @@ impl Plant {
         &self.schedule
     }
 
-    /// The model.
+    /// The immutable model the plant steps: bodies, struts, fidelity, stabilisation gains.
     pub fn model(&self) -> &PlantModel {
         &self.model
     }
 
-    /// The state.
+    /// The present state of the two bodies (up platform system and bus: pose, velocity).
     pub fn state(&self) -> &PlantState {
         &self.state
     }

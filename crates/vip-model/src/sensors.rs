@@ -76,7 +76,8 @@ pub enum SensorError {
     BadNoise {
         /// The configuration key.
         key: &'static str,
-        /// The value.
+        /// The noise level given, in the unit of that field of
+        /// [`SensorConfig`] (arcsec, rad/s/sqrt(Hz), m or N).
         value: f64,
     },
     /// A rate does not divide the base (fastest) rate a whole number of times.

@@ -178,7 +178,7 @@ pub struct EventEntry {
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("VipTelemetryMsgV1"))]
 #[repr(C)]
 pub struct TelemetryMsg {
-    /// Tick.
+    /// Base tick this telemetry describes (the tick of the frame answered).
     pub tick: u64,
     /// Events of this tick that did not fit in `events`.
     pub events_lost: u32,
@@ -236,7 +236,7 @@ pub struct ReplyMsg {
     pub _pad: u32,
     /// The command (for [`reply_kind::COMMAND`]).
     pub command: CommandMsg,
-    /// The telemetry.
+    /// The tick's mode, strut health and new events (for [`reply_kind::COMMAND`]).
     pub telemetry: TelemetryMsg,
 }
 
