@@ -55,7 +55,7 @@ pub enum FaultAwareError {
 impl core::fmt::Display for FaultAwareError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::Params(e) => write!(f, "attitude parameters: {e:?}"),
+            Self::Params(e) => write!(f, "attitude parameters: {e}"),
             Self::Fdi(e) => write!(f, "strut monitor: {e}"),
             Self::Table(e) => write!(f, "{e}"),
             Self::StrutCount => write!(f, "the strut monitor and the reconfiguration table disagree on the strut count"),
@@ -271,5 +271,19 @@ mod tests {
     fn error_messages_name_the_part() {
         let e = FaultAwareError::Table(ReconfigError::HoldLimit);
         assert!(e.to_string().contains("hold_torque_limit_nm"));
+        let e = FaultAwareError::Params(ParamError::NotPositive { name: "rate_hz" });
+        assert_eq!(e.to_string(), "attitude parameters: rate_hz: must be greater than zero");
+    }
+
+    #[test]
+    fn every_error_is_a_core_error() {
+        // What lets the host wrap them with `anyhow::Context`.
+        fn is_error<E: core::error::Error + Copy + Send + Sync + 'static>() {}
+        is_error::<FaultAwareError>();
+        is_error::<ParamError>();
+        is_error::<FdiParamError>();
+        is_error::<ReconfigError>();
+        is_error::<crate::steering::SteeringError>();
+        is_error::<crate::events::DrainError>();
     }
 }
