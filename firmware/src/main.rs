@@ -143,7 +143,7 @@ fn check(name: &str, path: &str, fsw: &mut Fsw, clock: &Clock) -> bool {
     let mut s = match stream::Stream::open(path) {
         Ok(s) => s,
         Err(e) => {
-            say!("stream {} {}: {:?}", name, path.trim_end_matches('\0'), e);
+            say!("stream {} {}: {}", name, path.trim_end_matches('\0'), e);
             return false;
         }
     };

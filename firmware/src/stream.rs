@@ -1,8 +1,10 @@
 //! The recorded stream of base ticks, read from the host through semihosting: per tick
 //! the sensor frame (`f32`) the host's `f64` flight software received in a closed-loop
-//! run and the command it returned, written by `fsw-sim record` (format in
-//! `fsw-sim/src/record.rs`). One record is read at a time into a buffer on the stack,
-//! so the stream's length costs neither flash nor RAM.
+//! run and the command it returned, written by `fsw-sim record`. The format is
+//! `vip_msgs::stream` (one header, then records of `StreamFrame` and `StreamReference`);
+//! this reader fills those plain-data types byte for byte and converts them to the
+//! flight software's types. One record is read at a time into a `StreamRecord` on the
+//! stack, so the stream's length costs neither flash nor RAM.
 
 // Semihosting calls are `unsafe` (a breakpoint instruction the debugger or QEMU answers,
 // reading the argument block we pass). Each call below passes a pointer to a live,
@@ -12,13 +14,8 @@
 use cortex_m_semihosting::{nr, syscall};
 use vip_fsw::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_fsw::{Mode, SensorFrame};
-
-const MAGIC: [u8; 4] = *b"VIPS";
-const VERSION: u16 = 1;
-const HEADER_BYTES: usize = 16;
-const FRAME_BYTES: usize = 148;
-const REFERENCE_BYTES: usize = 68;
-const RECORD_BYTES: usize = FRAME_BYTES + REFERENCE_BYTES;
+use vip_msgs::bytemuck::{Zeroable, bytes_of_mut};
+use vip_msgs::stream::{StreamFrame, StreamHeader, StreamHeaderError, StreamRecord, fresh};
 
 /// What the host's `f64` flight software answered to a frame.
 #[derive(Clone, Copy)]
@@ -64,8 +61,20 @@ impl Default for Record {
 pub enum StreamError {
     /// The host could not open the file.
     Open,
-    /// Short header, wrong magic, version or record sizes.
-    Header,
+    /// The file is shorter than a header.
+    ShortHeader,
+    /// Wrong magic, version or record sizes.
+    Header(StreamHeaderError),
+}
+
+impl core::fmt::Display for StreamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Open => f.write_str("the host could not open it"),
+            Self::ShortHeader => f.write_str("shorter than a stream header"),
+            Self::Header(e) => write!(f, "{e}"),
+        }
+    }
 }
 
 /// An open stream file.
@@ -84,39 +93,23 @@ fn read(fd: usize, buf: &mut [u8]) -> bool {
     not_read == 0
 }
 
-/// Little-endian reader over a record.
-struct Cursor<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl Cursor<'_> {
-    fn bytes<const N: usize>(&mut self) -> [u8; N] {
-        let mut out = [0u8; N];
-        if let Some(s) = self.b.get(self.at..self.at + N) {
-            out.copy_from_slice(s);
-        }
-        self.at += N;
-        out
-    }
-    fn u8(&mut self) -> u8 {
-        self.bytes::<1>()[0]
-    }
-    fn u16(&mut self) -> u16 {
-        u16::from_le_bytes(self.bytes())
-    }
-    fn u32(&mut self) -> u32 {
-        u32::from_le_bytes(self.bytes())
-    }
-    fn f32(&mut self) -> f32 {
-        f32::from_le_bytes(self.bytes())
-    }
-    fn f64(&mut self) -> f64 {
-        f64::from_le_bytes(self.bytes())
-    }
-    fn f32s<const N: usize>(&mut self) -> [f32; N] {
-        core::array::from_fn(|_| self.f32())
-    }
+/// The flight software's frame of a recorded one (the `f32` values as recorded, the
+/// tick widened from its low 32 bits).
+fn sensor_frame(s: &StreamFrame, f: &mut SensorFrame<f32>) {
+    f.tick = u64::from(s.tick);
+    f.time_s = s.time_s;
+    f.star_fresh = s.is_fresh(fresh::STAR);
+    f.bus_gyro_fresh = s.is_fresh(fresh::BUS_GYRO);
+    f.up_gyro_fresh = s.is_fresh(fresh::UP_GYRO);
+    f.struts_fresh = s.is_fresh(fresh::STRUTS);
+    f.n_struts = s.n_struts;
+    f.star_q_inertial_from_bus = s.star_q_inertial_from_bus;
+    f.omega_bus_rad_s = s.omega_bus_rad_s;
+    f.omega_up_rad_s = s.omega_up_rad_s;
+    f.strut_length_m = s.strut_length_m;
+    f.strut_force_n = s.strut_force_n;
+    f.gimbal_angle_rad = s.gimbal_angle_rad;
+    f.gimbal_rate_rad_s = s.gimbal_rate_rad_s;
 }
 
 impl Stream {
@@ -129,21 +122,15 @@ impl Stream {
         if fd == usize::MAX {
             return Err(StreamError::Open);
         }
-        let mut h = [0u8; HEADER_BYTES];
-        if !read(fd, &mut h) {
-            return Err(StreamError::Header);
+        // Owned from here: an early return closes the file.
+        let mut stream = Self { fd, remaining: 0, count: 0, n_struts: 0 };
+        let mut h = StreamHeader::zeroed();
+        if !read(fd, bytes_of_mut(&mut h)) {
+            return Err(StreamError::ShortHeader);
         }
-        let mut c = Cursor { b: &h, at: 0 };
-        let magic = c.bytes::<4>();
-        let version = c.u16();
-        let n_struts = c.u8();
-        let _ = c.u8();
-        let count = c.u32();
-        let (fb, rb) = (c.u16(), c.u16());
-        if magic != MAGIC || version != VERSION || usize::from(fb) != FRAME_BYTES || usize::from(rb) != REFERENCE_BYTES {
-            return Err(StreamError::Header);
-        }
-        Ok(Self { fd, remaining: count, count, n_struts })
+        h.check().map_err(StreamError::Header)?;
+        (stream.remaining, stream.count, stream.n_struts) = (h.count, h.count, h.n_struts);
+        Ok(stream)
     }
 
     /// Reads the next record into `rec`; false at the end (or on a short read).
@@ -151,35 +138,18 @@ impl Stream {
         if self.remaining == 0 {
             return false;
         }
-        let mut b = [0u8; RECORD_BYTES];
-        if !read(self.fd, &mut b) {
+        let mut b = StreamRecord::zeroed();
+        if !read(self.fd, bytes_of_mut(&mut b)) {
             return false;
         }
         self.remaining -= 1;
-        let mut c = Cursor { b: &b, at: 0 };
-        let f = &mut rec.frame;
-        f.tick = u64::from(c.u32());
-        f.time_s = c.f32();
-        let flags = c.u8();
-        f.star_fresh = flags & 1 != 0;
-        f.bus_gyro_fresh = flags & 2 != 0;
-        f.up_gyro_fresh = flags & 4 != 0;
-        f.struts_fresh = flags & 8 != 0;
-        f.n_struts = c.u8();
-        let _ = c.u16();
-        f.star_q_inertial_from_bus = c.f32s();
-        f.omega_bus_rad_s = c.f32s();
-        f.omega_up_rad_s = c.f32s();
-        f.strut_length_m = c.f32s();
-        f.strut_force_n = c.f32s();
-        f.gimbal_angle_rad = c.f32s();
-        f.gimbal_rate_rad_s = c.f32s();
-        let r = &mut rec.reference;
-        r.gimbal_rate_cmd_rad_s = core::array::from_fn(|_| c.f64());
-        r.strut_force_cmd_n = c.f32s();
-        r.mode = Mode::from_code(c.u8());
-        r.confirmed = c.u8();
-        r.fractured = c.u8();
+        sensor_frame(&b.frame, &mut rec.frame);
+        let (s, r) = (b.reference, &mut rec.reference);
+        r.gimbal_rate_cmd_rad_s = s.gimbal_rate_cmd_rad_s;
+        r.strut_force_cmd_n = s.strut_force_cmd_n;
+        r.mode = Mode::from_code(s.mode);
+        r.confirmed = s.confirmed;
+        r.fractured = s.fractured;
         true
     }
 }

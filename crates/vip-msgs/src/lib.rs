@@ -18,6 +18,10 @@
 //! Numbers are `f64`: the link carries the host simulation's values bit for bit.
 //! Sequence numbers (`seq`) count messages per direction from 0 and are checked by the
 //! receiver: a gap is a lost message, a repeat a duplicate, a step back a reordering.
+//!
+//! [`stream`] holds the other plain-data format between the host and the flight
+//! software: the recorded stream of sensor frames (in `f32`) and host commands that
+//! `fsw-sim record` writes and the Cortex-M4F firmware reads.
 #![no_std]
 // The ZeroCopySend and Pod derives write `unsafe impl`s (the traits promise the type
 // is plain data, which the `repr(C)`, pointer-free, padding-free fields guarantee; the
@@ -25,6 +29,8 @@
 #![cfg_attr(not(any(feature = "iceoryx2", feature = "bytemuck")), deny(unsafe_code))]
 #![cfg_attr(any(feature = "iceoryx2", feature = "bytemuck"), allow(unsafe_code))]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+
+pub mod stream;
 
 #[cfg(feature = "bytemuck")]
 pub use bytemuck;
