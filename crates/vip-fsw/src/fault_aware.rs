@@ -12,12 +12,13 @@
 //! The failure set only grows: an isolated failure is latched by the FDI, and the law a
 //! set selects is defined for any set ([`reconfig`](crate::reconfig)). The attitude law
 //! runs at the attitude rate; the monitor and the event log at the base rate. Everything
-//! is fixed-size: the event log holds `LOG` entries (the oldest is overwritten and
-//! counted when telemetry does not drain it in time).
+//! is fixed-size: the event log holds `LOG` entries, by default
+//! [`EVENT_LOG_CAPACITY`] (the oldest is overwritten and counted when telemetry does not
+//! drain it in time).
 
 use nalgebra::{RealField, Vector3};
 
-use crate::consts::MAX_STRUTS;
+use crate::consts::{EVENT_LOG_CAPACITY, MAX_STRUTS};
 use crate::controller::BaselineController;
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::fdi::{FaultKind, FdiParamError, FdiParams, StrutDecision, StrutFdi};
@@ -30,9 +31,9 @@ use crate::reconfig::{HoldInputs, ReconfigError, ReconfigTable, degraded_torque}
 pub struct FaultAwareParams<T> {
     /// The attitude law, estimator and steering.
     pub base: FswParams<T>,
-    /// The strut monitor.
+    /// The strut monitor's parameters (noise, windows, thresholds, dither).
     pub fdi: FdiParams<T>,
-    /// The reconfiguration table.
+    /// The degraded law of each strut's fracture and the mechanism hold's limit.
     pub table: ReconfigTable<T>,
     /// Add the FDI's dither to the healthy struts' actuator commands.
     pub dither: bool,
@@ -41,11 +42,11 @@ pub struct FaultAwareParams<T> {
 /// Why the fault-aware controller could not be built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultAwareError {
-    /// The attitude parameters.
+    /// The attitude law's, estimator's or steering's parameters were refused.
     Params(ParamError),
-    /// The strut monitor's parameters.
+    /// The strut monitor's parameters were refused.
     Fdi(FdiParamError),
-    /// The reconfiguration table.
+    /// The reconfiguration table was refused.
     Table(ReconfigError),
     /// The monitor, the table and the frames disagree on the strut count.
     StrutCount,
@@ -54,7 +55,7 @@ pub enum FaultAwareError {
 impl core::fmt::Display for FaultAwareError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::Params(e) => write!(f, "attitude parameters: {e:?}"),
+            Self::Params(e) => write!(f, "attitude parameters: {e}"),
             Self::Fdi(e) => write!(f, "strut monitor: {e}"),
             Self::Table(e) => write!(f, "{e}"),
             Self::StrutCount => write!(f, "the strut monitor and the reconfiguration table disagree on the strut count"),
@@ -73,7 +74,7 @@ pub struct FaultAwareTelemetry<T> {
     pub confirmed_tick: [Option<u64>; MAX_STRUTS],
     /// Lost bus attitude axes (unit, bus frame), first `n_lost_axes` used.
     pub lost_axes: [Vector3<T>; 3],
-    /// How many.
+    /// Entries of `lost_axes` in use, 0 to 3.
     pub n_lost_axes: u8,
     /// Mechanisms the law holds.
     pub mechanisms_held: u8,
@@ -94,10 +95,10 @@ impl<T: RealField + Copy> Default for FaultAwareTelemetry<T> {
     }
 }
 
-/// The fault-aware controller, with an event log of `LOG` entries. See the
-/// [module docs](self).
+/// The fault-aware controller, with an event log of `LOG` entries
+/// ([`EVENT_LOG_CAPACITY`] unless said otherwise). See the [module docs](self).
 #[derive(Debug, Clone)]
-pub struct FaultAwareController<T, const LOG: usize> {
+pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     base: BaselineController<T>,
     fdi: StrutFdi<T>,
     table: ReconfigTable<T>,
@@ -150,7 +151,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         &self.base
     }
 
-    /// The strut monitor.
+    /// The strut monitor (its decisions, reports and counters).
     pub fn fdi(&self) -> &StrutFdi<T> {
         &self.fdi
     }
@@ -270,5 +271,19 @@ mod tests {
     fn error_messages_name_the_part() {
         let e = FaultAwareError::Table(ReconfigError::HoldLimit);
         assert!(e.to_string().contains("hold_torque_limit_nm"));
+        let e = FaultAwareError::Params(ParamError::NotPositive { name: "rate_hz" });
+        assert_eq!(e.to_string(), "attitude parameters: rate_hz: must be greater than zero");
+    }
+
+    #[test]
+    fn every_error_is_a_core_error() {
+        // What lets the host wrap them with `anyhow::Context`.
+        fn is_error<E: core::error::Error + Copy + Send + Sync + 'static>() {}
+        is_error::<FaultAwareError>();
+        is_error::<ParamError>();
+        is_error::<FdiParamError>();
+        is_error::<ReconfigError>();
+        is_error::<crate::steering::SteeringError>();
+        is_error::<crate::events::DrainError>();
     }
 }

@@ -176,7 +176,8 @@ pub struct FdiParams<T> {
     pub length_range_margin_m: T,
     /// `|f|` beyond this is a sensor fault, N.
     pub force_range_max_n: T,
-    /// The dither.
+    /// The known dither through the strut actuators that makes the failures
+    /// observable (amplitude N, period base ticks; see the [module docs](self)).
     pub dither: DitherParams<T>,
 }
 
@@ -185,17 +186,20 @@ pub struct FdiParams<T> {
 pub enum FdiParamError {
     /// NaN or infinite.
     NotFinite {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// Must be strictly positive.
     NotPositive {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// Must not be negative.
     Negative {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
         name: &'static str,
     },
     /// A field of strut index `strut` (0-based) is not finite or not in range.
@@ -209,7 +213,8 @@ pub enum FdiParamError {
     StrutCount,
     /// A window or count outside its range.
     OutOfRange {
-        /// The field.
+        /// Path of the offending field in [`FdiParams`], e.g. `"residual_window_ticks"`
+        /// or `"dither.period_ticks"`.
         name: &'static str,
     },
     /// The dither amplitude exceeds a strut's actuator limit.
@@ -302,7 +307,7 @@ impl<T: RealField + Copy> FdiParams<T> {
         self.frozen_length_threshold = chi_square_bound(k.saturating_sub(1), x, T::one());
     }
 
-    /// The used struts.
+    /// The parameters of the struts in use, the first `n_struts` of `struts`.
     pub fn used_struts(&self) -> &[StrutFdiParams<T>] {
         self.struts.get(..usize::from(self.n_struts)).unwrap_or(&self.struts)
     }
@@ -505,7 +510,8 @@ impl StrutDecision {
 /// What the FDI reports of one strut.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StrutReport<T> {
-    /// The decision.
+    /// Where the strut stands now: healthy, suspect, isolated (fractured or stuck,
+    /// latched) or not judged for a sensor fault.
     pub decision: StrutDecision,
     /// Tick of the detection (the last one, if cleared and detected again).
     pub detected_tick: Option<u64>,
@@ -554,37 +560,49 @@ pub struct FdiTelemetry {
     pub events_overwritten: u64,
 }
 
-/// Fixed-capacity ring of the newest `len` values (`len <= N`).
-#[derive(Debug, Clone, Copy)]
+/// A sample window: the newest values, at most `N`, in a [`heapless::Deque`]. A push on
+/// a full window drops the oldest value first. [`Ring::newest`] yields values oldest
+/// first, the order in which every window sum of this module is accumulated, so the
+/// sums round exactly as they did over the hand-written ring this replaced.
+#[derive(Debug, Clone)]
 struct Ring<X, const N: usize> {
-    buf: [X; N],
-    next: usize,
-    len: usize,
+    buf: heapless::Deque<X, N>,
 }
 
 impl<X: Copy, const N: usize> Ring<X, N> {
-    fn new(fill: X) -> Self {
-        Self { buf: [fill; N], next: 0, len: 0 }
+    /// An empty window. `_fill` is unused (a deque holds no filler values); the
+    /// hand-written ring took one.
+    fn new(_fill: X) -> Self {
+        Self { buf: heapless::Deque::new() }
     }
 
+    /// Appends `x`, dropping the oldest value when the window is full.
     fn push(&mut self, x: X) {
-        if let Some(s) = self.buf.get_mut(self.next) {
-            *s = x;
+        if self.buf.is_full() {
+            let _ = self.buf.pop_front();
         }
-        self.next = self.next.saturating_add(1).checked_rem(N).unwrap_or(0);
-        self.len = self.len.saturating_add(1).min(N);
+        let _ = self.buf.push_back(x);
     }
 
+    /// Values held.
+    fn len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Empties the window.
     fn clear(&mut self) {
-        self.len = 0;
+        self.buf.clear();
     }
 
-    /// The newest `n` (at most `len`), oldest first.
+    /// The newest `n` (at most `len`), oldest first: the tail of the deque's two
+    /// in-order slices.
     fn newest(&self, n: usize) -> impl Iterator<Item = &X> + '_ {
-        let n = n.min(self.len);
-        // Oldest of them sits n slots behind `next`.
-        let start = self.next.saturating_add(N).saturating_sub(n);
-        (0..n).filter_map(move |j| start.saturating_add(j).checked_rem(N).and_then(|k| self.buf.get(k)))
+        let (old, new) = self.buf.as_slices();
+        let from_new = n.min(new.len());
+        let from_old = n.saturating_sub(from_new).min(old.len());
+        let old = old.get(old.len().saturating_sub(from_old)..).unwrap_or(&[]);
+        let new = new.get(new.len().saturating_sub(from_new)..).unwrap_or(&[]);
+        old.iter().chain(new.iter())
     }
 }
 
@@ -637,7 +655,7 @@ impl<T: RealField + Copy> Isolation<T> {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Monitor<T> {
     raw: Ring<RawSample<T>, FDI_RATE_FIT_LEN>,
     res: Ring<ResidualSample<T>, FDI_MAX_WINDOW>,
@@ -671,7 +689,7 @@ impl<T: RealField + Copy> Monitor<T> {
 }
 
 /// The strut FDI. See the [module docs](self).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct StrutFdi<T> {
     params: FdiParams<T>,
     sigma_r: [T; MAX_STRUTS],
@@ -712,7 +730,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
             params: *params,
             sigma_r: core::array::from_fn(|i| params.residual_sigma_n(i)),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
-            monitors: [Monitor::new(); MAX_STRUTS],
+            monitors: core::array::from_fn(|_| Monitor::new()),
             dither_table: usize::try_from(params.dither.period_ticks)
                 .is_ok_and(|p| p <= DITHER_TABLE_TICKS)
                 .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
@@ -722,7 +740,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
     }
 
-    /// The parameters.
+    /// The validated parameters this FDI was built with (windows, thresholds, dither).
     pub fn params(&self) -> &FdiParams<T> {
         &self.params
     }
@@ -857,13 +875,13 @@ impl<T: RealField + Copy> StrutFdi<T> {
         if !m.latched() {
             let u = saturate(u, sp.actuator_force_limit_n);
             m.raw.push(RawSample { dl, f, u });
-            if m.raw.len >= FDI_RATE_FIT_LEN {
+            if m.raw.len() >= FDI_RATE_FIT_LEN {
                 let r = residual(&m.raw, &sp, p.sample_rate_hz);
                 m.report.residual_n = r.r;
                 m.res.push(r);
             }
             let w = p.residual_window_ticks;
-            let exceed = if m.res.len >= w {
+            let exceed = if m.res.len() >= w {
                 let (mut e, mut ru, mut uu) = (T::zero(), T::zero(), T::zero());
                 for s in m.res.newest(w) {
                     let x = s.r / sigma_r;
@@ -1066,7 +1084,7 @@ mod tests {
     fn debounce_needs_consecutive_failures() {
         let p = FdiParams { debounce_ticks: 3, ..params() };
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 8>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(7);
         let u = [0.0; MAX_STRUTS];
         for tick in 0..100 {
@@ -1095,11 +1113,11 @@ mod tests {
     fn sensor_faults_are_not_strut_faults() {
         let p = params();
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 16>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(99);
         let u = [0.0; MAX_STRUTS];
         let mut tick = 0;
-        let mut run = |fdi: &mut StrutFdi<f64>, log: &mut EventLog<f64, 16>, edit: &dyn Fn(&mut SensorFrame<f64>)| {
+        let mut run = |fdi: &mut StrutFdi<f64>, log: &mut EventLog<f64, EVENT_LOG_CAPACITY>, edit: &dyn Fn(&mut SensorFrame<f64>)| {
             let mut fr = frame(tick, |_, _| 0.0, &u, &mut noise);
             edit(&mut fr);
             fdi.step(&fr, &u, log);
@@ -1143,7 +1161,7 @@ mod tests {
     fn stuck_is_told_from_fractured() {
         let p = FdiParams { dither: DitherParams { amplitude_n: 0.5, period_ticks: 4 }, ..params() };
         let mut fdi = StrutFdi::new(&p).unwrap();
-        let mut log = EventLog::<f64, 8>::new();
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(5);
         for tick in 0..100u64 {
             let u = p.dither_command(tick);
