@@ -8,7 +8,7 @@
 //! Each record of a recorded run (strut 1 fractured at 1.0 s, so the confirmation masks
 //! are set from tick 1010) is decoded into the flight software's frame and command
 //! (`f32` to `f64` is exact), encoded again by `encode_record` here and by
-//! `fsw_sim::record::encode_record`, and both must equal the file's bytes.
+//! `fsw_sim::link::record::encode_record`, and both must equal the file's bytes.
 
 use std::path::PathBuf;
 
@@ -95,7 +95,7 @@ fn a_recorded_stream_is_the_shared_types_byte_for_byte() {
     const TICKS: u64 = 1100;
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let out = std::env::temp_dir().join(format!("vip-stream-layout-{}.bin", std::process::id()));
-    fsw_sim::record::record(&root.join("firmware/streams/fractured-strut-1.toml"), Some(TICKS), &out).expect("records");
+    fsw_sim::link::record::record(&root.join("firmware/streams/fractured-strut-1.toml"), Some(TICKS), &out).expect("records");
     let bytes = std::fs::read(&out).expect("reads the stream");
     let _ = std::fs::remove_file(&out);
 
@@ -115,10 +115,10 @@ fn a_recorded_stream_is_the_shared_types_byte_for_byte() {
         encode_record(&mut ours, &frame, &cmd, &confirmed);
         assert_eq!(ours, chunk, "record {k}: the shared types' bytes");
         let mut host = Vec::new();
-        fsw_sim::record::encode_record(&mut host, &frame, &cmd, &confirmed);
+        fsw_sim::link::record::encode_record(&mut host, &frame, &cmd, &confirmed);
         assert_eq!(host, chunk, "record {k}: the recorder's bytes");
     }
     assert!(fractured_seen, "the confirmation masks were exercised");
-    assert_eq!(FRAME_BYTES, fsw_sim::record::FRAME_BYTES);
-    assert_eq!(RECORD_BYTES, fsw_sim::record::RECORD_BYTES);
+    assert_eq!(FRAME_BYTES, fsw_sim::link::record::FRAME_BYTES);
+    assert_eq!(RECORD_BYTES, fsw_sim::link::record::RECORD_BYTES);
 }
