@@ -50,9 +50,6 @@ pub fn controller(
     })
 }
 
-/// The flight software seen from the plant: per base tick, the sensor frame and the
-/// ground's target attitude in, the command out. An error (a broken link) stops the
-
 /// Entries of the controller's event log (a tick produces at most a few; telemetry
 /// drains up to [`EVENT_CAPACITY`] a tick).
 pub const EVENT_LOG_CAPACITY: usize = 64;

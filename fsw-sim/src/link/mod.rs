@@ -13,6 +13,8 @@ use vip_fsw::{ActuatorCommand, SensorFrame};
 
 pub use in_process::InProcess;
 
+/// The flight software seen from the plant: per base tick, the sensor frame and the
+/// ground's target attitude in, the command out. An error (a broken link) stops the
 /// run; the outputs written so far are marked incomplete.
 pub trait FswLink {
     /// The command for `frame` (tick `frame.tick`).
