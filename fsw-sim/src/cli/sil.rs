@@ -41,19 +41,17 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
         link.abort();
         None
     };
-    let mut stats = link.stats_json(s.error.is_none());
-    if let Some(e) = &stop_error {
-        stats["stop_error"] = serde_json::Value::String(format!("{e:#}"));
-    }
+    let mut stats = link.stats(s.error.is_none());
+    stats.stop_error = stop_error.as_ref().map(|e| format!("{e:#}"));
     let path = dir.join("sil.json");
     let mut f = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-    serde_json::to_writer_pretty(&mut f, &stats)?;
+    serde_json::to_writer_pretty(&mut f, &stats).with_context(|| format!("writing {}", path.display()))?;
     writeln!(f)?;
     crate::output::report::write_report(&dir)?;
-    append_report(&dir, &link.report_section())?;
+    append_report(&dir, &stats.report_section())?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "{}", s.verdict)?;
-    writeln!(o, "{}", link.one_line())?;
+    writeln!(o, "{}", stats.one_line())?;
     writeln!(o, "outputs in {}", dir.display())?;
     if let Some(e) = stop_error {
         return Err(e.context("the run is complete, but the node did not stop cleanly"));

@@ -31,6 +31,7 @@ use crate::link::FswLink;
 use crate::link::iceoryx::node::{GUARD, SPIN_AFTER};
 use crate::link::iceoryx::services::{self as link, Endpoint, NodeEndpoint, PlantEndpoint, SLICE, Side, Wait};
 use crate::link::messages::{command_to_msg, frame_to_msg, msg_to_command, msg_to_frame};
+use crate::link::timing::{Percentiles, percentiles_us};
 
 /// Arguments of `fsw-sim sil-bench`.
 #[derive(Debug, Clone, clap::Args)]
@@ -260,9 +261,9 @@ struct Figures {
 }
 
 fn figures(mut rtt_ns: Vec<u64>, wall_s: f64, count: u64, misses: u64) -> Figures {
-    rtt_ns.sort_unstable();
-    let at = |q: f64| rtt_ns.get(((rtt_ns.len().max(1) - 1) as f64 * q).round() as usize).map_or(f64::NAN, |&x| x as f64 / 1e3);
-    Figures { per_s: count as f64 / wall_s.max(1e-12), median: at(0.5), p99: at(0.99), max: at(1.0), misses }
+    let none = Percentiles { median: f64::NAN, p99: f64::NAN, max: f64::NAN };
+    let p = percentiles_us(&mut rtt_ns).unwrap_or(none);
+    Figures { per_s: count as f64 / wall_s.max(1e-12), median: p.median, p99: p.p99, max: p.max, misses }
 }
 
 const TIMEOUT: Duration = Duration::from_secs(2);

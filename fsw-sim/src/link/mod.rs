@@ -7,6 +7,7 @@ pub mod iceoryx;
 pub mod in_process;
 pub mod messages;
 pub mod record;
+pub mod timing;
 
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, SensorFrame};
@@ -26,9 +27,9 @@ pub trait FswLink {
         None
     }
 
-    /// Extra figures for `summary.json` under `"realtime"` (none by default, so the
+    /// The link's timing for `summary.json` under `"realtime"` (none by default, so the
     /// summary stays that of the single-process run).
-    fn realtime_summary(&self) -> Option<serde_json::Value> {
+    fn realtime_summary(&self) -> Option<timing::TimingFigures> {
         None
     }
 }

@@ -52,7 +52,7 @@ pub struct Summary {
     pub faults: crate::run::fault_metrics::FaultFigures,
     /// Real-time software-in-the-loop runs only: latency, deadline misses, jitter.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub realtime: Option<serde_json::Value>,
+    pub realtime: Option<crate::link::timing::TimingFigures>,
 }
 
 /// What the verdict adds when the flight software reported lost axes.

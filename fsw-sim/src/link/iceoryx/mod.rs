@@ -4,13 +4,15 @@
 //! ```text
 //!   services.rs  the iceoryx2 services of one run (per-run prefix), spin-then-block waits
 //!   plant.rs     the plant's side: an `FswLink` over iceoryx2 (lockstep or real time),
-//!                the node child process, link-fault detection, timing figures
+//!                the node child process, link-fault detection
+//!   stats.rs     sil.json (typed), the report's section and the terminal's line
 //!   node.rs      the flight-software node; fault injection for tests
 //! ```
 
 pub mod node;
 pub mod plant;
 pub mod services;
+pub mod stats;
 
 use std::path::PathBuf;
 use std::time::Duration;

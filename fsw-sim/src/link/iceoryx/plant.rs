@@ -25,18 +25,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
 use nalgebra::UnitQuaternion;
-use serde_json::json;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
 use vip_msgs::{EventEntry, ReplyMsg, TelemetryMsg, frame_kind, reply_kind, role};
 
 use super::services::{self as link, PlantEndpoint, Side, Wait};
+use super::stats::{EventRecord, LinkInfo, SilMode, SilStats};
 use super::{NodeSpec, SilOptions, Timing};
 use crate::input::scenario::Scenario;
 use crate::link::FswLink;
 use crate::link::messages::{frame_to_msg, handshake, handshake_mismatch, msg_to_command};
-
-/// Upper edges of the release-jitter histogram's bins, us (the last bin is open).
-pub const JITTER_BINS_US: [u64; 10] = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000];
+use crate::link::timing::{TimingFigures, TimingLog};
 
 /// The node process the plant started: killed and reaped when dropped.
 struct ChildGuard(Child);
@@ -94,34 +92,6 @@ fn describe(s: std::process::ExitStatus) -> String {
     }
 }
 
-/// Timing figures of a run.
-#[derive(Debug, Default)]
-struct Timings {
-    /// Round trips answered in time, ns (publish to reply).
-    rtt_ns: Vec<u64>,
-    /// Real time: ticks whose reply missed the deadline.
-    deadline_misses: u64,
-    /// Real time: replies that came after their deadline.
-    late_replies: u64,
-    /// Real time: release jitter (publish minus release time) per bin of [`JITTER_BINS_US`].
-    jitter_hist: [u64; JITTER_BINS_US.len() + 1],
-    /// Largest release jitter, ns.
-    jitter_max_ns: u64,
-    /// First frame published, last reply in.
-    first: Option<Instant>,
-    last: Option<Instant>,
-}
-
-/// Median, 99th percentile and maximum of `v` (sorted in place), us.
-fn percentiles_us(v: &mut [u64]) -> Option<(f64, f64, f64)> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable();
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
-    Some((at(0.5), at(0.99), at(1.0)))
-}
-
 /// The flight software over iceoryx2. See the [module docs](self).
 pub struct IoxLink {
     ep: PlantEndpoint,
@@ -138,7 +108,7 @@ pub struct IoxLink {
     t0: Option<Instant>,
     held: ActuatorCommand<f64>,
     last_reply: Instant,
-    t: Timings,
+    t: TimingLog,
     events: Vec<EventEntry>,
     events_lost: u64,
     /// The telemetry answering the last frame (none after a deadline miss).
@@ -207,7 +177,7 @@ impl IoxLink {
             t0: None,
             held: ActuatorCommand::at_rest(0, Mode::Standby),
             last_reply: Instant::now(),
-            t: Timings { rtt_ns: Vec::with_capacity(n_ticks + 1), ..Timings::default() },
+            t: TimingLog::with_capacity(n_ticks + 1),
             events: Vec::new(),
             events_lost: 0,
             telemetry: None,
@@ -349,10 +319,7 @@ impl IoxLink {
         }
         let sent = Instant::now();
         self.t.first.get_or_insert(sent);
-        let jitter = (sent - release).as_nanos() as u64;
-        let bin = JITTER_BINS_US.iter().position(|&e| jitter < e * 1000).unwrap_or(JITTER_BINS_US.len());
-        self.t.jitter_hist[bin] += 1;
-        self.t.jitter_max_ns = self.t.jitter_max_ns.max(jitter);
+        self.t.released(sent - release);
         let seq = self.send(frame, target, frame_kind::TICK)?;
         let deadline = release + self.deadline;
         loop {
@@ -438,108 +405,23 @@ impl IoxLink {
         self.ep.cleanup_dead_nodes();
     }
 
-    fn wall_s(&self) -> f64 {
-        match (self.t.first, self.t.last) {
-            (Some(a), Some(b)) => (b - a).as_secs_f64(),
-            _ => 0.0,
+    /// The run's timing figures (with the pacing in real time).
+    pub fn timing(&self) -> TimingFigures {
+        self.t.figures(self.realtime.then_some((self.period, self.deadline)))
+    }
+
+    /// `sil.json`: mode, link, timing, telemetry events (`complete`: the run reached its end).
+    pub fn stats(&self, complete: bool) -> SilStats {
+        SilStats {
+            complete,
+            events: self.events.iter().map(EventRecord::from).collect(),
+            events_lost: self.events_lost,
+            link: LinkInfo { file_prefix: link::prefix(&self.tag), tag: self.tag.clone(), transport: "iceoryx2".into() },
+            mode: if self.realtime { SilMode::Realtime } else { SilMode::Lockstep },
+            stop_error: None,
+            timing: self.timing(),
         }
     }
-
-    fn timing_json(&self) -> serde_json::Value {
-        let mut rtt = self.t.rtt_ns.clone();
-        let (median, p99, max) = percentiles_us(&mut rtt).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        let n = rtt.len() as u64;
-        let mut j = json!({
-            "ticks": n + self.t.deadline_misses,
-            "round_trip_us": { "median": finite(median), "p99": finite(p99), "max": finite(max) },
-            "wall_time_s": self.wall_s(),
-            "ticks_per_s": if self.wall_s() > 0.0 { (n + self.t.deadline_misses) as f64 / self.wall_s() } else { 0.0 },
-        });
-        if self.realtime {
-            let bins: Vec<serde_json::Value> =
-                self.t.jitter_hist.iter().enumerate().map(|(i, c)| json!({ "below_us": JITTER_BINS_US.get(i), "count": c })).collect();
-            j["period_us"] = json!(self.period.as_secs_f64() * 1e6);
-            j["deadline_us"] = json!(self.deadline.as_secs_f64() * 1e6);
-            j["deadline_misses"] = json!(self.t.deadline_misses);
-            j["late_replies"] = json!(self.t.late_replies);
-            j["release_jitter_max_us"] = json!(self.t.jitter_max_ns as f64 / 1e3);
-            j["release_jitter_histogram"] = json!(bins);
-        }
-        j
-    }
-
-    /// `sil.json`: mode, link, timing, telemetry events.
-    pub fn stats_json(&self, complete: bool) -> serde_json::Value {
-        json!({
-            "mode": if self.realtime { "realtime" } else { "lockstep" },
-            "link": { "transport": "iceoryx2", "tag": self.tag, "file_prefix": link::prefix(&self.tag) },
-            "complete": complete,
-            "timing": self.timing_json(),
-            "events": self.events.iter().map(|e| json!({"tick": e.tick, "severity": e.severity, "code": e.code, "strut": e.strut, "values": e.values})).collect::<Vec<_>>(),
-            "events_lost": self.events_lost,
-        })
-    }
-
-    /// The report's section on the link.
-    pub fn report_section(&self) -> String {
-        let j = self.timing_json();
-        let mut s = format!(
-            "\n## Software in the loop\n\nFlight software in a separate process over iceoryx2, {} mode, link `{}`.\n\n",
-            if self.realtime { "real-time" } else { "lockstep" },
-            self.tag
-        );
-        s += &format!(
-            "- ticks: {}, {:.0} ticks/s\n- round trip (frame out to command in): median {} us, p99 {} us, max {} us\n",
-            j["ticks"],
-            j["ticks_per_s"].as_f64().unwrap_or(0.0),
-            j["round_trip_us"]["median"],
-            j["round_trip_us"]["p99"],
-            j["round_trip_us"]["max"]
-        );
-        if self.realtime {
-            s += &format!(
-                "- paced at {} us, deadline {} us: {} deadline misses, {} late replies, release jitter max {:.1} us\n\n| release jitter | ticks |\n|---|---|\n",
-                j["period_us"],
-                j["deadline_us"],
-                j["deadline_misses"],
-                j["late_replies"],
-                j["release_jitter_max_us"].as_f64().unwrap_or(0.0)
-            );
-            for (i, c) in self.t.jitter_hist.iter().enumerate() {
-                let label = match JITTER_BINS_US.get(i) {
-                    Some(e) => format!("< {e} us"),
-                    None => format!(">= {} us", JITTER_BINS_US[JITTER_BINS_US.len() - 1]),
-                };
-                s += &format!("| {label} | {c} |\n");
-            }
-        }
-        s
-    }
-
-    /// One line for the terminal.
-    pub fn one_line(&self) -> String {
-        let j = self.timing_json();
-        let mut s = format!(
-            "sil: {} ticks, {:.0} ticks/s, round trip median {} us, p99 {} us, max {} us",
-            j["ticks"],
-            j["ticks_per_s"].as_f64().unwrap_or(0.0),
-            j["round_trip_us"]["median"],
-            j["round_trip_us"]["p99"],
-            j["round_trip_us"]["max"]
-        );
-        if self.realtime {
-            s += &format!(
-                ", {} deadline misses, release jitter max {:.1} us",
-                j["deadline_misses"],
-                j["release_jitter_max_us"].as_f64().unwrap_or(0.0)
-            );
-        }
-        s
-    }
-}
-
-fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() { json!((x * 1000.0).round() / 1000.0) } else { serde_json::Value::Null }
 }
 
 impl FswLink for IoxLink {
@@ -551,8 +433,8 @@ impl FswLink for IoxLink {
         self.telemetry.as_ref()
     }
 
-    fn realtime_summary(&self) -> Option<serde_json::Value> {
-        self.realtime.then(|| self.timing_json())
+    fn realtime_summary(&self) -> Option<TimingFigures> {
+        self.realtime.then(|| self.timing())
     }
 }
 
