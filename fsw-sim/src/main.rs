@@ -142,7 +142,7 @@ enum Command {
     Node(fsw_sim::cli::sil::NodeArgs),
     /// Measures the link: lockstep ticks per second, real-time round trips, against a
     /// Unix-domain socket carrying the same messages.
-    SilBench(fsw_sim::link::bench::BenchArgs),
+    SilBench(fsw_sim::cli::sil_bench::BenchArgs),
     /// Writes the fault-aware controller's f32 parameters of a configuration as Rust
     /// source (`pub fn params()`), for an onboard build without a configuration reader.
     ParamTable {
@@ -196,7 +196,7 @@ fn main() -> ExitCode {
         Command::Compare { dirs, out } => fsw_sim::cli::commands::compare(&dirs, out.as_deref()),
         Command::Sil(a) => fsw_sim::cli::sil::sil_command(&a),
         Command::Node(a) => fsw_sim::cli::sil::node_command(&a),
-        Command::SilBench(a) => fsw_sim::link::bench::bench_command(&a),
+        Command::SilBench(a) => fsw_sim::cli::sil_bench::bench_command(&a),
         Command::ParamTable { config, dither, out } => fsw_sim::cli::commands::param_table(&config, dither, out.as_deref()),
         Command::Record { scenario, ticks, out } => fsw_sim::link::record::record(&scenario, ticks, &out),
     };

@@ -2,3 +2,4 @@
 
 pub mod commands;
 pub mod sil;
+pub mod sil_bench;

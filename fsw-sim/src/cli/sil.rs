@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use anyhow::Context;
 
-use crate::link::iceoryx::{NodeSpec, SilOptions, Timing, node, plant};
+use crate::link::iceoryx::{NodeSpec, SilOptions, Timeouts, node, plant};
+use crate::link::inject::Inject;
 
 /// `fsw-sim sil`: runs the scenario with the flight software in a node process, writes
 /// the outputs of `fsw-sim run` plus `sil.json` (and, in real time, the timing figures
@@ -69,7 +70,7 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
 fn append_report(dir: &Path, section: &str) -> anyhow::Result<()> {
     let path = dir.join("report.md");
     let mut f = std::fs::OpenOptions::new().append(true).open(&path).with_context(|| format!("opening {}", path.display()))?;
-    f.write_all(section.as_bytes())?;
+    f.write_all(section.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -128,7 +129,7 @@ pub struct NodeArgs {
     pub child: bool,
     /// Fault injection for tests: drop:K, dup:K, reorder:K, hang:K, die:K, bad-version, bad-hash.
     #[arg(long, hide = true)]
-    pub inject: Option<node::Inject>,
+    pub inject: Option<Inject>,
 }
 
 /// `fsw-sim sil` from its arguments.
@@ -143,12 +144,13 @@ pub fn sil_command(a: &SilArgs) -> anyhow::Result<()> {
         };
         NodeSpec::Child { exe, args: a.node_args.iter().cloned().chain(["--spin-us".to_string(), a.spin_us.to_string()]).collect() }
     };
-    let timing = Timing {
+    let timeouts = Timeouts {
         reply_timeout: Duration::from_millis(a.timeout_ms.max(1)),
         spin: Duration::from_micros(a.spin_us),
         connect_timeout: Duration::from_secs(a.connect_timeout_s.unwrap_or(if external { 600 } else { 20 })),
     };
-    let opts = SilOptions { realtime: a.realtime, deadline: Duration::from_micros(a.deadline_us.max(1)), timing, node, tag: a.tag.clone() };
+    let opts =
+        SilOptions { realtime: a.realtime, deadline: Duration::from_micros(a.deadline_us.max(1)), timeouts, node, tag: a.tag.clone() };
     sil(&a.scenario, a.out.as_deref(), &opts)
 }
 

@@ -1,7 +1,10 @@
 //! The flight software as the host runs it: the [`Controller`] trait over the
 //! controllers of `vip-fsw`, the factory for the one a scenario names, and the
-//! fault-aware controller's strut health and event log turned into the link's telemetry.
+//! fault-aware controller's strut health and event log turned into the link's telemetry
+//! (`vip_msgs::TelemetryMsg`). Every link hosts a controller through
+//! `link::host::HostFsw`.
 
+use anyhow::Context;
 use nalgebra::UnitQuaternion;
 use vip_fsw::events::Event;
 use vip_fsw::{ActuatorCommand, BaselineController, FaultAwareController, SensorFrame, StrutDecision};
@@ -20,7 +23,7 @@ pub trait Controller {
     fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64>;
     /// Fills strut health and the events of the last step into `out` (the caller has
     /// set tick and mode). The default: every strut healthy, no events (the baseline).
-    fn telemetry(&mut self, out: &mut vip_msgs::TelemetryMsg) {
+    fn telemetry(&mut self, out: &mut TelemetryMsg) {
         let _ = out;
     }
 }
@@ -37,16 +40,10 @@ impl Controller for BaselineController<f64> {
 
 /// The controller a scenario names (its `controller` key): a new controller is one
 /// arm here.
-pub fn controller(
-    kind: ControllerKind,
-    cfg: &vip_model::VipConfig,
-    settings: &crate::input::scenario::FaultAwareSettings,
-) -> anyhow::Result<Box<dyn Controller>> {
-    let params = fsw_params::<f64>(cfg);
-    let bad = |e: vip_fsw::ParamError| anyhow::anyhow!("flight software parameters: {e}");
+pub fn controller(kind: ControllerKind, cfg: &VipConfig, settings: &FaultAwareSettings) -> anyhow::Result<Box<dyn Controller>> {
     Ok(match kind {
-        ControllerKind::Baseline => Box::new(BaselineController::new(&params).map_err(bad)?),
-        ControllerKind::FaultAware => Box::new(crate::fsw::controllers::HostFaultAware::new(cfg, settings)?),
+        ControllerKind::Baseline => Box::new(BaselineController::new(&fsw_params::<f64>(cfg)).context("flight software parameters")?),
+        ControllerKind::FaultAware => Box::new(HostFaultAware::new(cfg, settings)?),
     })
 }
 
@@ -63,7 +60,7 @@ impl HostFaultAware {
     /// The controller for `cfg` with `settings`.
     pub fn new(cfg: &VipConfig, settings: &FaultAwareSettings) -> anyhow::Result<Self> {
         let params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
-        Ok(Self { fsw: FaultAwareController::new(&params).map_err(|e| anyhow::anyhow!("fault-aware flight software: {e}"))? })
+        Ok(Self { fsw: FaultAwareController::new(&params).context("fault-aware flight software")? })
     }
 
     /// The controller.

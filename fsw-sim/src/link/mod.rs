@@ -1,13 +1,52 @@
-//! The boundary between the plant and the flight software, [`FswLink`], and its
-//! implementations: in-process, over iceoryx2 (`iceoryx`), over a Unix socket
-//! (`bench`), recording (`record`).
+//! The boundary between the plant and the flight software, [`FswLink`], and everything
+//! behind it. `run::run_with` steps the plant and calls [`FswLink::exchange`] once per
+//! base tick; what answers is one of these:
+//!
+//! ```text
+//!   host.rs        HostFsw: one flight-software tick as every link hosts it
+//!                  (target if changed, step, telemetry: tick, mode, strut health, events)
+//!   in_process.rs  InProcess: HostFsw called directly (`fsw-sim run`)
+//!   iceoryx/       the plant's IoxLink and the node process over iceoryx2 (`fsw-sim sil`)
+//!   messages.rs    frame, command and handshake as the vip-msgs wire types
+//!   wire.rs        Wire: a transport's one end (send one type, receive the other), Wait
+//!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
+//!   serve.rs       the node's loop over any Wire (the iceoryx2 node, the bench's peer)
+//!   inject.rs      Injector: link faults (drop, dup, reorder, hang, die) around any Wire
+//!   record.rs      `fsw-sim record`: the firmware's stream
+//!   timing.rs      round-trip percentiles and the typed timing figures
+//!   bench.rs       the link benchmark's measurements (ping-pong, paced, WireLink)
+//!   child.rs       a child process killed and reaped on drop
+//! ```
+//!
+//! Between processes (`docs/sil.md`), per run:
+//!
+//! ```text
+//!   plant (IoxLink)                         node (serve + HostFsw)
+//!     hello: Handshake          ------->
+//!                               <-------    hello: Handshake (both compare: version, hash, rates)
+//!     tick k: SensorMsg         ------->    HostFsw::step
+//!                               <-------    ReplyMsg: command k, telemetry k
+//!     (no reply in time) probe  ------->
+//!                               <-------    probe ack: replies sent so far
+//!     stop                      ------->
+//!                               <-------    stop ack; the node exits
+//! ```
+//!
+//! The closed loop is `run`, which uses this module; the commands that compose the two
+//! are in `cli` (`record` still runs it from here).
 
 pub mod bench;
+pub mod child;
+pub mod host;
 pub mod iceoryx;
 pub mod in_process;
+pub mod inject;
 pub mod messages;
 pub mod record;
+pub mod serve;
+pub mod socket;
 pub mod timing;
+pub mod wire;
 
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, SensorFrame};

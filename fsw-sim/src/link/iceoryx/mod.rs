@@ -2,11 +2,11 @@
 //! processes, linked by shared memory (`docs/sil.md`).
 //!
 //! ```text
-//!   services.rs  the iceoryx2 services of one run (per-run prefix), spin-then-block waits
+//!   services.rs  the iceoryx2 services of one run (per-run prefix); the endpoint, a `Wire`
 //!   plant.rs     the plant's side: an `FswLink` over iceoryx2 (lockstep or real time),
 //!                the node child process, link-fault detection
 //!   stats.rs     sil.json (typed), the report's section and the terminal's line
-//!   node.rs      the flight-software node; fault injection for tests
+//!   node.rs      the flight-software node: handshake, then the node's loop (`link::serve`)
 //! ```
 
 pub mod node;
@@ -19,7 +19,7 @@ use std::time::Duration;
 
 /// Timeouts and waits of the link.
 #[derive(Debug, Clone, Copy)]
-pub struct Timing {
+pub struct Timeouts {
     /// Lockstep: how long the plant waits for a reply before it probes the node; the
     /// probe gets as long again. Real time: how long without any reply is a hang.
     pub reply_timeout: Duration,
@@ -29,7 +29,7 @@ pub struct Timing {
     pub connect_timeout: Duration,
 }
 
-impl Default for Timing {
+impl Default for Timeouts {
     fn default() -> Self {
         Self { reply_timeout: Duration::from_millis(500), spin: Duration::from_micros(50), connect_timeout: Duration::from_secs(20) }
     }
@@ -57,7 +57,7 @@ pub struct SilOptions {
     /// Real time: the node must answer within this after the frame's release.
     pub deadline: Duration,
     /// Timeouts and waits.
-    pub timing: Timing,
+    pub timeouts: Timeouts,
     /// The node.
     pub node: NodeSpec,
     /// Run tag (default: a fresh one).

@@ -14,39 +14,29 @@
 //!
 //! **Every reply** must carry the next sequence number: a repeat is a duplicate, a step
 //! back a reordering, a jump lost replies. The child node's death is seen by
-//! `try_wait` between blocks (every [`link::SLICE`]); an external node's by iceoryx2
+//! `try_wait` between blocks (every [`SLICE`](crate::link::wire::SLICE)); an external node's by iceoryx2
 //! listing it dead or its process gone. Every fault ends the run with an error; the
 //! node is killed and reaped and the dead nodes' resources removed on every path.
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail};
+use anyhow::{Context, anyhow, bail};
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
 use vip_msgs::{EventEntry, ReplyMsg, TelemetryMsg, frame_kind, reply_kind, role};
 
-use super::services::{self as link, PlantEndpoint, Side, Wait};
+use super::services::{self as link, PlantEndpoint, Side};
 use super::stats::{EventRecord, LinkInfo, SilMode, SilStats};
-use super::{NodeSpec, SilOptions, Timing};
+use super::{NodeSpec, SilOptions, Timeouts};
 use crate::input::scenario::Scenario;
 use crate::link::FswLink;
+use crate::link::child::ChildGuard;
 use crate::link::messages::{frame_to_msg, handshake, handshake_mismatch, msg_to_command};
 use crate::link::timing::{TimingFigures, TimingLog};
-
-/// The node process the plant started: killed and reaped when dropped.
-struct ChildGuard(Child);
-
-impl Drop for ChildGuard {
-    fn drop(&mut self) {
-        if matches!(self.0.try_wait(), Ok(None)) {
-            let _ = self.0.kill();
-        }
-        let _ = self.0.wait();
-    }
-}
+use crate::link::wire::Wait;
 
 /// The other side, as far as its liveness goes.
 enum Peer {
@@ -61,7 +51,7 @@ impl Peer {
             Peer::Child(c) => match c.0.try_wait() {
                 Ok(None) => Ok(()),
                 Ok(Some(status)) => Err(anyhow!("the flight-software node (pid {}) died: {}", c.0.id(), describe(status))),
-                Err(e) => Err(anyhow!("the flight-software node (pid {}): {e}", c.0.id())),
+                Err(e) => Err(e).with_context(|| format!("the flight-software node (pid {})", c.0.id())),
             },
             Peer::External { pid, cfg, last_check } => {
                 // Listing nodes reads files: not on every wake-up.
@@ -97,7 +87,7 @@ pub struct IoxLink {
     ep: PlantEndpoint,
     peer: Peer,
     tag: String,
-    timing: Timing,
+    timeouts: Timeouts,
     realtime: bool,
     deadline: Duration,
     period: Duration,
@@ -139,7 +129,7 @@ impl IoxLink {
                     .args(args)
                     .stdin(Stdio::null())
                     .spawn()
-                    .map_err(|e| anyhow!("starting the flight-software node {}: {e}", exe.display()))?;
+                    .with_context(|| format!("starting the flight-software node {}", exe.display()))?;
                 Peer::Child(ChildGuard(child))
             }
             NodeSpec::External => {
@@ -148,7 +138,7 @@ impl IoxLink {
                 Peer::External { pid: None, cfg: Box::new(link::config(&tag)?), last_check: Instant::now() }
             }
         };
-        let timeout = opts.timing.connect_timeout;
+        let timeout = opts.timeouts.connect_timeout;
         let theirs = ep
             .receive_hello(timeout, || peer.check())?
             .ok_or_else(|| anyhow!("no handshake from the flight-software node within {} s", timeout.as_secs_f64()))?;
@@ -168,7 +158,7 @@ impl IoxLink {
             ep,
             peer,
             tag,
-            timing: opts.timing,
+            timeouts: opts.timeouts,
             realtime: opts.realtime,
             deadline: opts.deadline,
             period: Duration::from_secs_f64(1.0 / scn.config.controller.fdi_rate_hz),
@@ -237,7 +227,7 @@ impl IoxLink {
         let sent = Instant::now();
         self.t.first.get_or_insert(sent);
         let seq = self.send(frame, target, frame_kind::TICK)?;
-        let r = match self.wait(Wait::spin_then_block(self.timing.spin, self.timing.reply_timeout))? {
+        let r = match self.wait(Wait::spin_then_block(self.timeouts.spin, self.timeouts.reply_timeout))? {
             Some(r) => {
                 self.check_seq(&r)?;
                 r
@@ -262,13 +252,13 @@ impl IoxLink {
 
     /// No reply to frame `seq` in time: asks the node what it has sent.
     fn probe(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>, seq: u64) -> anyhow::Result<ReplyMsg> {
-        let ms = self.timing.reply_timeout.as_millis();
+        let ms = self.timeouts.reply_timeout.as_millis();
         let probe = self.send(frame, target, frame_kind::PROBE)?;
-        let deadline = Instant::now() + self.timing.reply_timeout;
+        let deadline = Instant::now() + self.timeouts.reply_timeout;
         let mut late = None;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let Some(r) = self.wait(Wait::spin_then_block(self.timing.spin, left))? else {
+            let Some(r) = self.wait(Wait::spin_then_block(self.timeouts.spin, left))? else {
                 self.peer.check()?;
                 bail!(
                     "the flight-software node hung: no reply to tick {} within {ms} ms and no answer to a probe within {ms} ms (the process is alive)",
@@ -345,7 +335,7 @@ impl IoxLink {
                     self.t.deadline_misses += 1;
                     self.telemetry = None;
                     let silent = self.last_reply.elapsed();
-                    if silent > 2 * self.timing.reply_timeout {
+                    if silent > 2 * self.timeouts.reply_timeout {
                         self.peer.check()?;
                         bail!(
                             "the flight-software node hung: no reply for {} ms (tick {}, {} deadline misses)",
@@ -367,10 +357,10 @@ impl IoxLink {
         self.stopped = true;
         let last = self.held.tick;
         self.send(&SensorFrame { tick: last, ..SensorFrame::default() }, &UnitQuaternion::identity(), frame_kind::STOP)?;
-        let deadline = Instant::now() + 2 * self.timing.reply_timeout;
+        let deadline = Instant::now() + 2 * self.timeouts.reply_timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let Some(r) = self.wait(Wait::spin_then_block(self.timing.spin, left))? else {
+            let Some(r) = self.wait(Wait::spin_then_block(self.timeouts.spin, left))? else {
                 bail!("the flight-software node did not acknowledge the end of the run");
             };
             self.check_seq(&r)?;

@@ -12,7 +12,9 @@
 //! ```
 //!
 //! The plant creates the services before it starts the node (so nothing the node sends
-//! is lost); the node opens them, retrying until the plant has made them.
+//! is lost); the node opens them, retrying until the plant has made them. The tick
+//! messages go through [`Endpoint`], which is a [`Wire`]; the handshake has its own
+//! services so that it never mixes with them.
 
 use std::fmt::Debug;
 use std::time::{Duration, Instant};
@@ -26,13 +28,14 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use vip_msgs::{Handshake, ReplyMsg, SensorMsg};
 
-/// Longest single block in a wait: the peer's liveness is checked at least this often.
-pub const SLICE: Duration = Duration::from_millis(10);
+use crate::link::wire::{SLICE, Wait, Wire};
 
 /// Messages a subscriber buffers (a duplicate or a late reply must still be seen).
 const BUFFER: usize = 8;
 
-/// An iceoryx2 error as an `anyhow` one (its error types are `Debug` only).
+/// An iceoryx2 error as an `anyhow` one. iceoryx2's error types implement `Debug` only
+/// (not `std::error::Error`), so they cannot be a source for `anyhow::Context`: the
+/// message carries their `Debug` text instead.
 pub fn iox<T, E: Debug>(r: Result<T, E>, what: &str) -> anyhow::Result<T> {
     r.map_err(|e| anyhow!("iceoryx2: {what}: {e:?}"))
 }
@@ -97,28 +100,6 @@ impl Side {
                 Names { tx: "reply", rx: "frame", hello_tx: "hello/node", hello_rx: "hello/plant", ev_tx: "reply_ev", ev_rx: "frame_ev" }
             }
         }
-    }
-}
-
-/// How long to wait for the next message, and how.
-#[derive(Debug, Clone, Copy)]
-pub struct Wait {
-    /// Sleep until then (not woken by a message: it is not expected before).
-    pub sleep_until: Option<Instant>,
-    /// Then poll without blocking until then (the fast path: no system call).
-    pub spin_until: Instant,
-    /// Then block in slices until then; `None` is returned if nothing came.
-    pub deadline: Instant,
-    /// Poll with `sched_yield` (lets a peer sharing this CPU run: lockstep) rather than
-    /// a pure spin (keeps the CPU: a real-time wait that expects its message soon).
-    pub yield_cpu: bool,
-}
-
-impl Wait {
-    /// Spin for `spin` from now, then block until `timeout` from now.
-    pub fn spin_then_block(spin: Duration, timeout: Duration) -> Self {
-        let now = Instant::now();
-        Self { sleep_until: None, spin_until: now + spin, deadline: now + timeout, yield_cpu: true }
     }
 }
 
@@ -347,6 +328,16 @@ impl<Tx: Debug + Copy + ZeroCopySend + 'static, Rx: Debug + Copy + ZeroCopySend 
     }
 }
 
+impl<Tx: Debug + Copy + ZeroCopySend + 'static, Rx: Debug + Copy + ZeroCopySend + 'static> Wire<Tx, Rx> for Endpoint<Tx, Rx> {
+    fn send(&mut self, m: &Tx) -> anyhow::Result<()> {
+        Endpoint::send(self, *m)
+    }
+
+    fn recv(&mut self, plan: Wait, alive: &mut dyn FnMut() -> anyhow::Result<()>) -> anyhow::Result<Option<Rx>> {
+        self.wait(plan, alive)
+    }
+}
+
 /// The first node of run `tag` that iceoryx2 lists as dead, if any (its id).
 pub fn dead_node(cfg: &Config) -> anyhow::Result<Option<String>> {
     let mut dead = None;
@@ -398,43 +389,5 @@ impl Drop for PrefixSweep {
                 let _ = std::fs::remove_file(e.path());
             }
         }
-    }
-}
-
-/// Real time: when the next frame is due, learnt from the frames seen. Frame k is
-/// released at `t0 + k period`; each arrival gives an upper bound of `t0` (it can only be
-/// seen late), so the earliest is kept.
-#[derive(Debug, Clone, Copy)]
-pub struct Schedule {
-    period: Duration,
-    first: Option<(Instant, u64)>,
-    /// Earliest arrival relative to the first one's schedule, ns (<= 0).
-    offset_ns: i128,
-}
-
-impl Schedule {
-    /// Frames every `period`.
-    pub fn new(period: Duration) -> Self {
-        Self { period, first: None, offset_ns: 0 }
-    }
-
-    /// Frame `tick` was seen at `at`.
-    pub fn seen(&mut self, tick: u64, at: Instant) {
-        match self.first {
-            None => self.first = Some((at, tick)),
-            Some((t1, k1)) => {
-                let late = at.saturating_duration_since(t1).as_nanos() as i128
-                    - (self.period.as_nanos() as i128) * (i128::from(tick) - i128::from(k1));
-                self.offset_ns = self.offset_ns.min(late);
-            }
-        }
-    }
-
-    /// When frame `tick` is due, once a frame was seen.
-    pub fn due(&self, tick: u64) -> Option<Instant> {
-        let (t1, k1) = self.first?;
-        let ns = (self.period.as_nanos() as i128) * (i128::from(tick) - i128::from(k1)) + self.offset_ns;
-        let ns = u64::try_from(ns.max(0)).ok()?;
-        Some(t1 + Duration::from_nanos(ns))
     }
 }
