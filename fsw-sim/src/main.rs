@@ -198,7 +198,7 @@ fn main() -> ExitCode {
         Command::Node(a) => fsw_sim::cli::sil::node_command(&a),
         Command::SilBench(a) => fsw_sim::cli::sil_bench::bench_command(&a),
         Command::ParamTable { config, dither, out } => fsw_sim::cli::commands::param_table(&config, dither, out.as_deref()),
-        Command::Record { scenario, ticks, out } => fsw_sim::link::record::record(&scenario, ticks, &out),
+        Command::Record { scenario, ticks, out } => fsw_sim::cli::firmware::record(&scenario, ticks, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

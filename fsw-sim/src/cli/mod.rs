@@ -1,5 +1,6 @@
 //! The `fsw-sim` commands.
 
 pub mod commands;
+pub mod firmware;
 pub mod sil;
 pub mod sil_bench;

@@ -62,11 +62,6 @@ impl HostFaultAware {
         let params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
         Ok(Self { fsw: FaultAwareController::new(&params).context("fault-aware flight software")? })
     }
-
-    /// The controller.
-    pub fn inner(&self) -> &FaultAwareController<f64, EVENT_LOG_CAPACITY> {
-        &self.fsw
-    }
 }
 
 /// An event of the log as the link carries it.

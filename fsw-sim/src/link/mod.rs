@@ -12,7 +12,7 @@
 //!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
 //!   serve.rs       the node's loop over any Wire (the iceoryx2 node, the bench's peer)
 //!   inject.rs      Injector: link faults (drop, dup, reorder, hang, die) around any Wire
-//!   record.rs      `fsw-sim record`: the firmware's stream
+//!   record.rs      Recorder: the firmware's stream recorded around any FswLink
 //!   timing.rs      round-trip percentiles and the typed timing figures
 //!   bench.rs       the link benchmark's measurements (ping-pong, paced, WireLink)
 //!   child.rs       a child process killed and reaped on drop
@@ -32,8 +32,8 @@
 //!                               <-------    stop ack; the node exits
 //! ```
 //!
-//! The closed loop is `run`, which uses this module; the commands that compose the two
-//! are in `cli` (`record` still runs it from here).
+//! Nothing here runs the plant: the closed loop is `run`, which uses this module, and the
+//! commands that compose the two are in `cli`.
 
 pub mod bench;
 pub mod child;

@@ -1,11 +1,14 @@
-//! `fsw-sim record`: a scenario's closed loop with the fault-aware flight software in
-//! `f64`, recording per base tick the sensor frame it received and the command it
-//! returned, as a compact binary stream for the Cortex-M4F firmware (`firmware/`), which
-//! steps its `f32` controller over the same frames and checks its commands against these.
+//! Recording as a wrapper around any [`FswLink`] ([`Recorder`]): per base tick, the
+//! sensor frame the flight software received and the command it returned, as a compact
+//! binary stream for the Cortex-M4F firmware (`firmware/`), which steps its `f32`
+//! controller over the same frames and checks its commands against these. `fsw-sim
+//! record` (`cli::firmware`) wraps the in-process fault-aware controller in `f64`.
 //!
-//! Every frame is rounded to `f32` before the host's controller sees it (converted back
-//! to `f64` exactly), so the host and the firmware step on bit-identical inputs and the
-//! difference of their commands is the arithmetic alone (`f64` against `f32`).
+//! Every frame is rounded to `f32` before the inner link sees it (converted back to
+//! `f64` exactly), so the host and the firmware step on bit-identical inputs and the
+//! difference of their commands is the arithmetic alone (`f64` against `f32`). The
+//! confirmed and fractured masks come from the strut health codes of the link's
+//! telemetry (`vip_msgs::health`): a strut confirmed fractured or stuck stays so.
 //!
 //! Format (little endian), a header then `count` records of [`RECORD_BYTES`]:
 //!
@@ -21,18 +24,13 @@
 //!                    tick's step), fractured mask u8 (of the confirmed), 0 u8
 //! ```
 
-use std::io::Write as _;
-use std::path::Path;
-
 use anyhow::Context;
 use nalgebra::UnitQuaternion;
-use vip_fsw::{ActuatorCommand, FaultKind, SensorFrame};
-use vip_msgs::TelemetryMsg;
+use vip_fsw::{ActuatorCommand, SensorFrame};
+use vip_msgs::{TelemetryMsg, health};
 
-use crate::fsw::controllers::Controller;
-use crate::fsw::controllers::HostFaultAware;
-use crate::input::scenario::{ControllerKind, Scenario};
 use crate::link::FswLink;
+use crate::link::timing::TimingFigures;
 
 /// The stream's magic bytes.
 pub const MAGIC: [u8; 4] = *b"VIPS";
@@ -70,8 +68,24 @@ fn push_f32s(out: &mut Vec<u8>, xs: &[f64]) {
     }
 }
 
-/// Appends one record: the (rounded) frame, the command and the confirmations after it.
-pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorCommand<f64>, confirmed: &[Option<FaultKind>]) {
+/// The reference's strut masks (bit i: strut i + 1) from the telemetry's strut health
+/// codes: confirmed (fractured or stuck), and fractured.
+pub fn strut_masks(tel: &TelemetryMsg) -> (u8, u8) {
+    let (mut confirmed, mut fractured) = (0u8, 0u8);
+    for (i, &h) in tel.strut_health.iter().enumerate().take(8) {
+        if h == health::FRACTURED || h == health::STUCK {
+            confirmed |= 1 << i;
+        }
+        if h == health::FRACTURED {
+            fractured |= 1 << i;
+        }
+    }
+    (confirmed, fractured)
+}
+
+/// Appends one record: the (rounded) frame, the command and the strut masks after it
+/// ([`strut_masks`]).
+pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorCommand<f64>, (confirmed, fractured): (u8, u8)) {
     let start = out.len();
     out.extend_from_slice(&((f.tick & u64::from(u32::MAX)) as u32).to_le_bytes());
     out.extend_from_slice(&(f.time_s as f32).to_le_bytes());
@@ -88,43 +102,22 @@ pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorComm
         out.extend_from_slice(&x.to_le_bytes());
     }
     push_f32s(out, &cmd.strut_force_cmd_n);
-    let (mut mask, mut fractured) = (0u8, 0u8);
-    for (i, c) in confirmed.iter().enumerate().take(8) {
-        if let Some(kind) = c {
-            mask |= 1 << i;
-            if *kind == FaultKind::Fractured {
-                fractured |= 1 << i;
-            }
-        }
-    }
-    out.extend_from_slice(&[cmd.mode as u8, mask, fractured, 0]);
+    out.extend_from_slice(&[cmd.mode as u8, confirmed, fractured, 0]);
     debug_assert_eq!(out.len() - start, RECORD_BYTES);
 }
 
-/// The host's fault-aware controller behind the plant's link, recording what passes.
-pub struct Recorder {
-    fsw: HostFaultAware,
-    target: UnitQuaternion<f64>,
-    telemetry: TelemetryMsg,
+/// `inner`, recording what passes it (the first `limit` base ticks).
+pub struct Recorder<L> {
+    inner: L,
     limit: u64,
     count: u32,
     records: Vec<u8>,
 }
 
-impl Recorder {
-    /// A recorder of the first `limit` ticks of `scn` (fault-aware controller only).
-    pub fn new(scn: &Scenario, limit: u64) -> anyhow::Result<Self> {
-        if scn.controller != ControllerKind::FaultAware {
-            anyhow::bail!("{}: `record` needs controller = \"fault-aware\" (the firmware runs the fault-aware controller)", scn.name);
-        }
-        Ok(Self {
-            fsw: HostFaultAware::new(&scn.config, &scn.fault_aware)?,
-            target: UnitQuaternion::identity(),
-            telemetry: TelemetryMsg::default(),
-            limit,
-            count: 0,
-            records: Vec::new(),
-        })
+impl<L: FswLink> Recorder<L> {
+    /// A recorder of the first `limit` ticks through `inner`.
+    pub fn new(inner: L, limit: u64) -> Self {
+        Self { inner, limit, count: 0, records: Vec::new() }
     }
 
     /// The stream: header and records.
@@ -146,46 +139,28 @@ impl Recorder {
     }
 }
 
-impl FswLink for Recorder {
+impl<L: FswLink> FswLink for Recorder<L> {
     fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
-        if *target != self.target {
+        if *target != UnitQuaternion::identity() {
             anyhow::bail!("record: the firmware's stream has no target changes (a slew); use a scenario without [slew]");
         }
         let rounded = round_frame(frame);
-        let cmd = self.fsw.step(&rounded);
-        self.telemetry = TelemetryMsg { tick: frame.tick, mode: cmd.mode as u8, ..Default::default() };
-        let confirmed = self.fsw.inner().telemetry().confirmed;
-        self.fsw.telemetry(&mut self.telemetry);
+        let cmd = self.inner.exchange(&rounded, target)?;
         if frame.tick < self.limit {
-            encode_record(&mut self.records, &rounded, &cmd, &confirmed);
+            let tel = self.inner.telemetry().context("record: the link carries no telemetry (strut health)")?;
+            encode_record(&mut self.records, &rounded, &cmd, strut_masks(tel));
             self.count += 1;
         }
         Ok(cmd)
     }
 
     fn telemetry(&self) -> Option<&TelemetryMsg> {
-        Some(&self.telemetry)
+        self.inner.telemetry()
     }
-}
 
-/// `fsw-sim record`: runs `scenario`, writes the first `ticks` base ticks (all if
-/// `None`) to `out`.
-pub fn record(scenario: &Path, ticks: Option<u64>, out: &Path) -> anyhow::Result<()> {
-    let scn = crate::input::scenario::load_scenario(scenario)?;
-    let mut rec = Recorder::new(&scn, ticks.unwrap_or(u64::MAX))?;
-    let result = crate::run::run_with(&scn, None, &mut rec, |_| {})?;
-    if let Some(e) = &result.summary.error {
-        anyhow::bail!("{}: the run stopped early: {e}", scn.name);
+    fn realtime_summary(&self) -> Option<TimingFigures> {
+        self.inner.realtime_summary()
     }
-    let n_struts = u8::try_from(scn.config.n_struts()).context("strut count")?;
-    let bytes = rec.bytes(n_struts);
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
-    let mut o = std::io::stdout().lock();
-    writeln!(o, "{}: {} ticks, {} bytes in {}", scn.name, rec.count(), bytes.len(), out.display())?;
-    Ok(())
 }
 
 #[cfg(test)]
@@ -198,10 +173,14 @@ mod tests {
         f.strut_force_n[0] = 1.0 / 3.0;
         let mut cmd = ActuatorCommand::<f64>::default();
         cmd.gimbal_rate_cmd_rad_s[1] = 0.1;
-        let mut confirmed = [None; 8];
-        confirmed[0] = Some(FaultKind::Fractured);
+        let mut tel = TelemetryMsg::default();
+        tel.strut_health[0] = health::FRACTURED;
+        tel.strut_health[2] = health::STUCK;
+        tel.strut_health[3] = health::SUSPECT;
+        assert_eq!(strut_masks(&tel), (0b101, 0b001));
+        tel.strut_health[2] = health::HEALTHY;
         let mut out = Vec::new();
-        encode_record(&mut out, &round_frame(&f), &cmd, &confirmed);
+        encode_record(&mut out, &round_frame(&f), &cmd, strut_masks(&tel));
         assert_eq!(out.len(), RECORD_BYTES);
         assert_eq!(u32::from_le_bytes([out[0], out[1], out[2], out[3]]), 7);
         assert_eq!(out[8], 0b1001, "star tracker and struts fresh");
