@@ -1,5 +1,5 @@
 //! The plant's side of the link: [`IoxLink`], the flight software of
-//! [`crate::run::run_with`] reached over iceoryx2.
+//! `run::run_with` reached over iceoryx2.
 //!
 //! **Lockstep.** Frame k is published, the plant waits for the reply to frame k (spin,
 //! then block on the event), steps, publishes frame k + 1. No reply within the reply
