@@ -95,7 +95,7 @@ fn a_recorded_stream_is_the_shared_types_byte_for_byte() {
     const TICKS: u64 = 1100;
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let out = std::env::temp_dir().join(format!("vip-stream-layout-{}.bin", std::process::id()));
-    fsw_sim::link::record::record(&root.join("firmware/streams/fractured-strut-1.toml"), Some(TICKS), &out).expect("records");
+    fsw_sim::cli::firmware::record(&root.join("firmware/streams/fractured-strut-1.toml"), Some(TICKS), &out).expect("records");
     let bytes = std::fs::read(&out).expect("reads the stream");
     let _ = std::fs::remove_file(&out);
 
@@ -115,7 +115,7 @@ fn a_recorded_stream_is_the_shared_types_byte_for_byte() {
         encode_record(&mut ours, &frame, &cmd, &confirmed);
         assert_eq!(ours, chunk, "record {k}: the shared types' bytes");
         let mut host = Vec::new();
-        fsw_sim::link::record::encode_record(&mut host, &frame, &cmd, &confirmed);
+        fsw_sim::link::record::encode_record(&mut host, &frame, &cmd, (rec.reference.confirmed, rec.reference.fractured));
         assert_eq!(host, chunk, "record {k}: the recorder's bytes");
     }
     assert!(fractured_seen, "the confirmation masks were exercised");

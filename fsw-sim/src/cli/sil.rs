@@ -7,7 +7,8 @@ use std::time::Duration;
 
 use anyhow::Context;
 
-use crate::link::iceoryx::{NodeSpec, SilOptions, Timing, node, plant};
+use crate::link::iceoryx::{NodeSpec, SilOptions, Timeouts, node, plant};
+use crate::link::inject::Inject;
 
 /// `fsw-sim sil`: runs the scenario with the flight software in a node process, writes
 /// the outputs of `fsw-sim run` plus `sil.json` (and, in real time, the timing figures
@@ -42,19 +43,17 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
         link.abort();
         None
     };
-    let mut stats = link.stats_json(s.error.is_none());
-    if let Some(e) = &stop_error {
-        stats["stop_error"] = serde_json::Value::String(format!("{e:#}"));
-    }
+    let mut stats = link.stats(s.error.is_none());
+    stats.stop_error = stop_error.as_ref().map(|e| format!("{e:#}"));
     let path = dir.join("sil.json");
     let mut f = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-    serde_json::to_writer_pretty(&mut f, &stats)?;
+    serde_json::to_writer_pretty(&mut f, &stats).with_context(|| format!("writing {}", path.display()))?;
     writeln!(f)?;
     crate::output::report::write_report(&dir)?;
-    append_report(&dir, &link.report_section())?;
+    append_report(&dir, &stats.report_section())?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "{}", s.verdict)?;
-    writeln!(o, "{}", link.one_line())?;
+    writeln!(o, "{}", stats.one_line())?;
     writeln!(o, "outputs in {}", dir.display())?;
     if let Some(e) = stop_error {
         return Err(e.context("the run is complete, but the node did not stop cleanly"));
@@ -72,7 +71,7 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
 fn append_report(dir: &Path, section: &str) -> anyhow::Result<()> {
     let path = dir.join("report.md");
     let mut f = std::fs::OpenOptions::new().append(true).open(&path).with_context(|| format!("opening {}", path.display()))?;
-    f.write_all(section.as_bytes())?;
+    f.write_all(section.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -131,7 +130,7 @@ pub struct NodeArgs {
     pub child: bool,
     /// Fault injection for tests: drop:K, dup:K, reorder:K, hang:K, die:K, bad-version, bad-hash.
     #[arg(long, hide = true)]
-    pub inject: Option<node::Inject>,
+    pub inject: Option<Inject>,
 }
 
 /// `fsw-sim sil` from its arguments.
@@ -146,12 +145,13 @@ pub fn sil_command(a: &SilArgs) -> anyhow::Result<()> {
         };
         NodeSpec::Child { exe, args: a.node_args.iter().cloned().chain(["--spin-us".to_string(), a.spin_us.to_string()]).collect() }
     };
-    let timing = Timing {
+    let timeouts = Timeouts {
         reply_timeout: Duration::from_millis(a.timeout_ms.max(1)),
         spin: Duration::from_micros(a.spin_us),
         connect_timeout: Duration::from_secs(a.connect_timeout_s.unwrap_or(if external { 600 } else { 20 })),
     };
-    let opts = SilOptions { realtime: a.realtime, deadline: Duration::from_micros(a.deadline_us.max(1)), timing, node, tag: a.tag.clone() };
+    let opts =
+        SilOptions { realtime: a.realtime, deadline: Duration::from_micros(a.deadline_us.max(1)), timeouts, node, tag: a.tag.clone() };
     sil(&a.scenario, a.out.as_deref(), &opts)
 }
 

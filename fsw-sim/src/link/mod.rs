@@ -1,18 +1,60 @@
-//! The boundary between the plant and the flight software, [`FswLink`], and its
-//! implementations: in-process, over iceoryx2 (`iceoryx`), over a Unix socket
-//! (`bench`), recording (`record`).
+//! The boundary between the plant and the flight software, [`FswLink`], and everything
+//! behind it. `run::run_with` steps the plant and calls [`FswLink::exchange`] once per
+//! base tick; what answers is one of these:
+//!
+//! ```text
+//!   host.rs        HostFsw: one flight-software tick as every link hosts it
+//!                  (target if changed, step, telemetry: tick, mode, strut health, events)
+//!   in_process.rs  InProcess: HostFsw called directly (`fsw-sim run`)
+//!   iceoryx/       the plant's IoxLink and the node process over iceoryx2 (`fsw-sim sil`)
+//!   messages.rs    frame, command and handshake as the vip-msgs wire types
+//!   wire.rs        Wire: a transport's one end (send one type, receive the other), Wait
+//!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
+//!   serve.rs       the node's loop over any Wire (the iceoryx2 node, the bench's peer)
+//!   inject.rs      Injector: link faults (drop, dup, reorder, hang, die) around any Wire
+//!   record.rs      Recorder: the firmware's stream recorded around any FswLink
+//!   timing.rs      round-trip percentiles and the typed timing figures
+//!   bench.rs       the link benchmark's measurements (ping-pong, paced, WireLink)
+//!   child.rs       a child process killed and reaped on drop
+//! ```
+//!
+//! Between processes (`docs/sil.md`), per run:
+//!
+//! ```text
+//!   plant (IoxLink)                         node (serve + HostFsw)
+//!     hello: Handshake          ------->
+//!                               <-------    hello: Handshake (both compare: version, hash, rates)
+//!     tick k: SensorMsg         ------->    HostFsw::step
+//!                               <-------    ReplyMsg: command k, telemetry k
+//!     (no reply in time) probe  ------->
+//!                               <-------    probe ack: replies sent so far
+//!     stop                      ------->
+//!                               <-------    stop ack; the node exits
+//! ```
+//!
+//! Nothing here runs the plant: the closed loop is `run`, which uses this module, and the
+//! commands that compose the two are in `cli`.
 
 pub mod bench;
+pub mod child;
+pub mod host;
 pub mod iceoryx;
 pub mod in_process;
+pub mod inject;
 pub mod messages;
 pub mod record;
+pub mod serve;
+pub mod socket;
+pub mod timing;
+pub mod wire;
 
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, SensorFrame};
 
 pub use in_process::InProcess;
 
+/// The flight software seen from the plant: per base tick, the sensor frame and the
+/// ground's target attitude in, the command out. An error (a broken link) stops the
 /// run; the outputs written so far are marked incomplete.
 pub trait FswLink {
     /// The command for `frame` (tick `frame.tick`).
@@ -24,9 +66,9 @@ pub trait FswLink {
         None
     }
 
-    /// Extra figures for `summary.json` under `"realtime"` (none by default, so the
+    /// The link's timing for `summary.json` under `"realtime"` (none by default, so the
     /// summary stays that of the single-process run).
-    fn realtime_summary(&self) -> Option<serde_json::Value> {
+    fn realtime_summary(&self) -> Option<timing::TimingFigures> {
         None
     }
 }

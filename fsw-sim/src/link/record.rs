@@ -1,51 +1,28 @@
-//! `fsw-sim record`: a scenario's closed loop with the fault-aware flight software in
-//! `f64`, recording per base tick the sensor frame it received and the command it
-//! returned, as a compact binary stream for the Cortex-M4F firmware (`firmware/`), which
-//! steps its `f32` controller over the same frames and checks its commands against these.
+//! Recording as a wrapper around any [`FswLink`] ([`Recorder`]): per base tick, the
+//! sensor frame the flight software received and the command it returned, as a compact
+//! binary stream for the Cortex-M4F firmware (`firmware/`), which steps its `f32`
+//! controller over the same frames and checks its commands against these. `fsw-sim
+//! record` (`cli::firmware`) wraps the in-process fault-aware controller in `f64`.
 //!
-//! Every frame is rounded to `f32` before the host's controller sees it (converted back
-//! to `f64` exactly), so the host and the firmware step on bit-identical inputs and the
-//! difference of their commands is the arithmetic alone (`f64` against `f32`).
+//! Every frame is rounded to `f32` before the inner link sees it (converted back to
+//! `f64` exactly), so the host and the firmware step on bit-identical inputs and the
+//! difference of their commands is the arithmetic alone (`f64` against `f32`). The
+//! confirmed and fractured masks come from the strut health codes of the link's
+//! telemetry (`vip_msgs::health`): a strut confirmed fractured or stuck stays so.
 //!
-//! Format (little endian), a header then `count` records of [`RECORD_BYTES`]:
-//!
-//! ```text
-//! header (16 bytes): magic "VIPS", version u16 (1), n_struts u8, 0 u8,
-//!                    count u32, frame_bytes u16 (148), reference_bytes u16 (68)
-//! frame (148 bytes): tick u32, time_s f32, fresh flags u8 (bit 0 star tracker,
-//!                    1 bus gyro, 2 up gyro, 3 struts), n_struts u8, 0 u16,
-//!                    then f32: star q [4] (w, x, y, z), bus rate [3], up rate [3],
-//!                    strut length [8], strut force [8], gimbal angle [4], gimbal rate [4]
-//! reference (68 bytes): gimbal-rate command f64 [4], strut-force command f32 [8],
-//!                    mode u8, confirmed-struts mask u8 (bit i: strut i + 1, after this
-//!                    tick's step), fractured mask u8 (of the confirmed), 0 u8
-//! ```
-
-use std::io::Write as _;
-use std::path::Path;
+//! The stream's layout is defined once, in [`vip_msgs::stream`] (header, frame and
+//! reference as `#[repr(C)]` plain data), which the firmware reads through the same types.
 
 use anyhow::Context;
 use nalgebra::UnitQuaternion;
-use vip_fsw::{ActuatorCommand, FaultKind, SensorFrame};
-use vip_msgs::TelemetryMsg;
+use vip_fsw::{ActuatorCommand, SensorFrame};
+use vip_msgs::stream::{StreamFrame, StreamHeader, StreamRecord, StreamReference, fresh};
+use vip_msgs::{TelemetryMsg, bytemuck, health};
 
-use crate::fsw::controllers::Controller;
-use crate::fsw::controllers::HostFaultAware;
-use crate::input::scenario::{ControllerKind, Scenario};
 use crate::link::FswLink;
+use crate::link::timing::TimingFigures;
 
-/// The stream's magic bytes.
-pub const MAGIC: [u8; 4] = *b"VIPS";
-/// The format version.
-pub const VERSION: u16 = 1;
-/// Header bytes.
-pub const HEADER_BYTES: usize = 16;
-/// Bytes of one recorded frame.
-pub const FRAME_BYTES: usize = 148;
-/// Bytes of one reference command.
-pub const REFERENCE_BYTES: usize = 68;
-/// Bytes of one record (frame and reference).
-pub const RECORD_BYTES: usize = FRAME_BYTES + REFERENCE_BYTES;
+pub use vip_msgs::stream::{FRAME_BYTES, HEADER_BYTES, MAGIC, RECORD_BYTES, REFERENCE_BYTES, VERSION};
 
 /// The frame as the firmware reads it: every float rounded to `f32`, the tick to `u32`.
 pub fn round_frame(f: &SensorFrame<f64>) -> SensorFrame<f64> {
@@ -64,78 +41,70 @@ pub fn round_frame(f: &SensorFrame<f64>) -> SensorFrame<f64> {
     }
 }
 
-fn push_f32s(out: &mut Vec<u8>, xs: &[f64]) {
-    for x in xs {
-        out.extend_from_slice(&(*x as f32).to_le_bytes());
-    }
-}
-
-/// Appends one record: the (rounded) frame, the command and the confirmations after it.
-pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorCommand<f64>, confirmed: &[Option<FaultKind>]) {
-    let start = out.len();
-    out.extend_from_slice(&((f.tick & u64::from(u32::MAX)) as u32).to_le_bytes());
-    out.extend_from_slice(&(f.time_s as f32).to_le_bytes());
-    let flags = u8::from(f.star_fresh) | u8::from(f.bus_gyro_fresh) << 1 | u8::from(f.up_gyro_fresh) << 2 | u8::from(f.struts_fresh) << 3;
-    out.extend_from_slice(&[flags, f.n_struts, 0, 0]);
-    push_f32s(out, &f.star_q_inertial_from_bus);
-    push_f32s(out, &f.omega_bus_rad_s);
-    push_f32s(out, &f.omega_up_rad_s);
-    push_f32s(out, &f.strut_length_m);
-    push_f32s(out, &f.strut_force_n);
-    push_f32s(out, &f.gimbal_angle_rad);
-    push_f32s(out, &f.gimbal_rate_rad_s);
-    for x in cmd.gimbal_rate_cmd_rad_s {
-        out.extend_from_slice(&x.to_le_bytes());
-    }
-    push_f32s(out, &cmd.strut_force_cmd_n);
-    let (mut mask, mut fractured) = (0u8, 0u8);
-    for (i, c) in confirmed.iter().enumerate().take(8) {
-        if let Some(kind) = c {
-            mask |= 1 << i;
-            if *kind == FaultKind::Fractured {
-                fractured |= 1 << i;
-            }
+/// The reference's strut masks (bit i: strut i + 1) from the telemetry's strut health
+/// codes: confirmed (fractured or stuck), and fractured.
+pub fn strut_masks(tel: &TelemetryMsg) -> (u8, u8) {
+    let (mut confirmed, mut fractured) = (0u8, 0u8);
+    for (i, &h) in tel.strut_health.iter().enumerate().take(8) {
+        if h == health::FRACTURED || h == health::STUCK {
+            confirmed |= StreamReference::strut_bit(i);
+        }
+        if h == health::FRACTURED {
+            fractured |= StreamReference::strut_bit(i);
         }
     }
-    out.extend_from_slice(&[cmd.mode as u8, mask, fractured, 0]);
-    debug_assert_eq!(out.len() - start, RECORD_BYTES);
+    (confirmed, fractured)
 }
 
-/// The host's fault-aware controller behind the plant's link, recording what passes.
-pub struct Recorder {
-    fsw: HostFaultAware,
-    target: UnitQuaternion<f64>,
-    telemetry: TelemetryMsg,
+/// Appends one record: the (rounded) frame, the command and the strut masks after it
+/// ([`strut_masks`]).
+pub fn encode_record(out: &mut Vec<u8>, f: &SensorFrame<f64>, cmd: &ActuatorCommand<f64>, (confirmed, fractured): (u8, u8)) {
+    let r = |x: f64| x as f32;
+    let record = StreamRecord {
+        frame: StreamFrame {
+            tick: (f.tick & u64::from(u32::MAX)) as u32,
+            time_s: r(f.time_s),
+            fresh: fresh::flags(f.star_fresh, f.bus_gyro_fresh, f.up_gyro_fresh, f.struts_fresh),
+            n_struts: f.n_struts,
+            _pad: [0; 2],
+            star_q_inertial_from_bus: f.star_q_inertial_from_bus.map(r),
+            omega_bus_rad_s: f.omega_bus_rad_s.map(r),
+            omega_up_rad_s: f.omega_up_rad_s.map(r),
+            strut_length_m: f.strut_length_m.map(r),
+            strut_force_n: f.strut_force_n.map(r),
+            gimbal_angle_rad: f.gimbal_angle_rad.map(r),
+            gimbal_rate_rad_s: f.gimbal_rate_rad_s.map(r),
+        },
+        reference: StreamReference {
+            gimbal_rate_cmd_rad_s: cmd.gimbal_rate_cmd_rad_s,
+            strut_force_cmd_n: cmd.strut_force_cmd_n.map(r),
+            mode: cmd.mode as u8,
+            confirmed,
+            fractured,
+            _pad: 0,
+        },
+    };
+    out.extend_from_slice(bytemuck::bytes_of(&record));
+}
+
+/// `inner`, recording what passes it (the first `limit` base ticks).
+pub struct Recorder<L> {
+    inner: L,
     limit: u64,
     count: u32,
     records: Vec<u8>,
 }
 
-impl Recorder {
-    /// A recorder of the first `limit` ticks of `scn` (fault-aware controller only).
-    pub fn new(scn: &Scenario, limit: u64) -> anyhow::Result<Self> {
-        if scn.controller != ControllerKind::FaultAware {
-            anyhow::bail!("{}: `record` needs controller = \"fault-aware\" (the firmware runs the fault-aware controller)", scn.name);
-        }
-        Ok(Self {
-            fsw: HostFaultAware::new(&scn.config, &scn.fault_aware)?,
-            target: UnitQuaternion::identity(),
-            telemetry: TelemetryMsg::default(),
-            limit,
-            count: 0,
-            records: Vec::new(),
-        })
+impl<L: FswLink> Recorder<L> {
+    /// A recorder of the first `limit` ticks through `inner`.
+    pub fn new(inner: L, limit: u64) -> Self {
+        Self { inner, limit, count: 0, records: Vec::new() }
     }
 
     /// The stream: header and records.
     pub fn bytes(&self, n_struts: u8) -> Vec<u8> {
         let mut out = Vec::with_capacity(HEADER_BYTES + self.records.len());
-        out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&VERSION.to_le_bytes());
-        out.extend_from_slice(&[n_struts, 0]);
-        out.extend_from_slice(&self.count.to_le_bytes());
-        out.extend_from_slice(&(FRAME_BYTES as u16).to_le_bytes());
-        out.extend_from_slice(&(REFERENCE_BYTES as u16).to_le_bytes());
+        out.extend_from_slice(bytemuck::bytes_of(&StreamHeader::new(n_struts, self.count)));
         out.extend_from_slice(&self.records);
         out
     }
@@ -146,47 +115,28 @@ impl Recorder {
     }
 }
 
-impl FswLink for Recorder {
+impl<L: FswLink> FswLink for Recorder<L> {
     fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
-        if *target != self.target {
+        if *target != UnitQuaternion::identity() {
             anyhow::bail!("record: the firmware's stream has no target changes (a slew); use a scenario without [slew]");
         }
         let rounded = round_frame(frame);
-        let cmd = self.fsw.step(&rounded);
-        self.telemetry = TelemetryMsg { tick: frame.tick, mode: cmd.mode as u8, ..Default::default() };
-        let confirmed = self.fsw.inner().telemetry().confirmed;
-        self.fsw.telemetry(&mut self.telemetry);
+        let cmd = self.inner.exchange(&rounded, target)?;
         if frame.tick < self.limit {
-            encode_record(&mut self.records, &rounded, &cmd, &confirmed);
+            let tel = self.inner.telemetry().context("record: the link carries no telemetry (strut health)")?;
+            encode_record(&mut self.records, &rounded, &cmd, strut_masks(tel));
             self.count += 1;
         }
         Ok(cmd)
     }
 
     fn telemetry(&self) -> Option<&TelemetryMsg> {
-        Some(&self.telemetry)
+        self.inner.telemetry()
     }
-}
 
-/// `fsw-sim record`: runs `scenario`, writes the first `ticks` base ticks (all if
-/// `None`) to `out`.
-pub fn record(scenario: &Path, ticks: Option<u64>, out: &Path) -> anyhow::Result<()> {
-    let prepared = crate::run::prepare::load(scenario)?;
-    let scn = prepared.scenario();
-    let mut rec = Recorder::new(scn, ticks.unwrap_or(u64::MAX))?;
-    let result = crate::run::run_with(&prepared, None, &mut rec, |_| {})?;
-    if let Some(e) = &result.summary.error {
-        anyhow::bail!("{}: the run stopped early: {e}", scn.name);
+    fn realtime_summary(&self) -> Option<TimingFigures> {
+        self.inner.realtime_summary()
     }
-    let n_struts = u8::try_from(scn.config.n_struts()).context("strut count")?;
-    let bytes = rec.bytes(n_struts);
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
-    let mut o = std::io::stdout().lock();
-    writeln!(o, "{}: {} ticks, {} bytes in {}", scn.name, rec.count(), bytes.len(), out.display())?;
-    Ok(())
 }
 
 #[cfg(test)]
@@ -199,10 +149,14 @@ mod tests {
         f.strut_force_n[0] = 1.0 / 3.0;
         let mut cmd = ActuatorCommand::<f64>::default();
         cmd.gimbal_rate_cmd_rad_s[1] = 0.1;
-        let mut confirmed = [None; 8];
-        confirmed[0] = Some(FaultKind::Fractured);
+        let mut tel = TelemetryMsg::default();
+        tel.strut_health[0] = health::FRACTURED;
+        tel.strut_health[2] = health::STUCK;
+        tel.strut_health[3] = health::SUSPECT;
+        assert_eq!(strut_masks(&tel), (0b101, 0b001));
+        tel.strut_health[2] = health::HEALTHY;
         let mut out = Vec::new();
-        encode_record(&mut out, &round_frame(&f), &cmd, &confirmed);
+        encode_record(&mut out, &round_frame(&f), &cmd, strut_masks(&tel));
         assert_eq!(out.len(), RECORD_BYTES);
         assert_eq!(u32::from_le_bytes([out[0], out[1], out[2], out[3]]), 7);
         assert_eq!(out[8], 0b1001, "star tracker and struts fresh");

@@ -1,5 +1,5 @@
 //! The plant's side of the link: [`IoxLink`], the flight software of
-//! [`crate::run::run_with`] reached over iceoryx2.
+//! `run::run_with` reached over iceoryx2.
 //!
 //! **Lockstep.** Frame k is published, the plant waits for the reply to frame k (spin,
 //! then block on the event), steps, publishes frame k + 1. No reply within the reply
@@ -14,41 +14,29 @@
 //!
 //! **Every reply** must carry the next sequence number: a repeat is a duplicate, a step
 //! back a reordering, a jump lost replies. The child node's death is seen by
-//! `try_wait` between blocks (every [`link::SLICE`]); an external node's by iceoryx2
+//! `try_wait` between blocks (every [`SLICE`](crate::link::wire::SLICE)); an external node's by iceoryx2
 //! listing it dead or its process gone. Every fault ends the run with an error; the
 //! node is killed and reaped and the dead nodes' resources removed on every path.
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail};
+use anyhow::{Context, anyhow, bail};
 use nalgebra::UnitQuaternion;
-use serde_json::json;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
 use vip_msgs::{EventEntry, ReplyMsg, TelemetryMsg, frame_kind, reply_kind, role};
 
-use super::services::{self as link, PlantEndpoint, Side, Wait};
-use super::{NodeSpec, SilOptions, Timing};
+use super::services::{self as link, PlantEndpoint, Side};
+use super::stats::{EventRecord, LinkInfo, SilMode, SilStats};
+use super::{NodeSpec, SilOptions, Timeouts};
 use crate::input::scenario::Scenario;
 use crate::link::FswLink;
+use crate::link::child::ChildGuard;
 use crate::link::messages::{frame_to_msg, handshake, handshake_mismatch, msg_to_command};
-
-/// Upper edges of the release-jitter histogram's bins, us (the last bin is open).
-pub const JITTER_BINS_US: [u64; 10] = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000];
-
-/// The node process the plant started: killed and reaped when dropped.
-struct ChildGuard(Child);
-
-impl Drop for ChildGuard {
-    fn drop(&mut self) {
-        if matches!(self.0.try_wait(), Ok(None)) {
-            let _ = self.0.kill();
-        }
-        let _ = self.0.wait();
-    }
-}
+use crate::link::timing::{TimingFigures, TimingLog};
+use crate::link::wire::Wait;
 
 /// The other side, as far as its liveness goes.
 enum Peer {
@@ -63,7 +51,7 @@ impl Peer {
             Peer::Child(c) => match c.0.try_wait() {
                 Ok(None) => Ok(()),
                 Ok(Some(status)) => Err(anyhow!("the flight-software node (pid {}) died: {}", c.0.id(), describe(status))),
-                Err(e) => Err(anyhow!("the flight-software node (pid {}): {e}", c.0.id())),
+                Err(e) => Err(e).with_context(|| format!("the flight-software node (pid {})", c.0.id())),
             },
             Peer::External { pid, cfg, last_check } => {
                 // Listing nodes reads files: not on every wake-up.
@@ -94,40 +82,12 @@ fn describe(s: std::process::ExitStatus) -> String {
     }
 }
 
-/// Timing figures of a run.
-#[derive(Debug, Default)]
-struct Timings {
-    /// Round trips answered in time, ns (publish to reply).
-    rtt_ns: Vec<u64>,
-    /// Real time: ticks whose reply missed the deadline.
-    deadline_misses: u64,
-    /// Real time: replies that came after their deadline.
-    late_replies: u64,
-    /// Real time: release jitter (publish minus release time) per bin of [`JITTER_BINS_US`].
-    jitter_hist: [u64; JITTER_BINS_US.len() + 1],
-    /// Largest release jitter, ns.
-    jitter_max_ns: u64,
-    /// First frame published, last reply in.
-    first: Option<Instant>,
-    last: Option<Instant>,
-}
-
-/// Median, 99th percentile and maximum of `v` (sorted in place), us.
-fn percentiles_us(v: &mut [u64]) -> Option<(f64, f64, f64)> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable();
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
-    Some((at(0.5), at(0.99), at(1.0)))
-}
-
 /// The flight software over iceoryx2. See the [module docs](self).
 pub struct IoxLink {
     ep: PlantEndpoint,
     peer: Peer,
     tag: String,
-    timing: Timing,
+    timeouts: Timeouts,
     realtime: bool,
     deadline: Duration,
     period: Duration,
@@ -138,7 +98,7 @@ pub struct IoxLink {
     t0: Option<Instant>,
     held: ActuatorCommand<f64>,
     last_reply: Instant,
-    t: Timings,
+    t: TimingLog,
     events: Vec<EventEntry>,
     events_lost: u64,
     /// The telemetry answering the last frame (none after a deadline miss).
@@ -169,7 +129,7 @@ impl IoxLink {
                     .args(args)
                     .stdin(Stdio::null())
                     .spawn()
-                    .map_err(|e| anyhow!("starting the flight-software node {}: {e}", exe.display()))?;
+                    .with_context(|| format!("starting the flight-software node {}", exe.display()))?;
                 Peer::Child(ChildGuard(child))
             }
             NodeSpec::External => {
@@ -178,7 +138,7 @@ impl IoxLink {
                 Peer::External { pid: None, cfg: Box::new(link::config(&tag)?), last_check: Instant::now() }
             }
         };
-        let timeout = opts.timing.connect_timeout;
+        let timeout = opts.timeouts.connect_timeout;
         let theirs = ep
             .receive_hello(timeout, || peer.check())?
             .ok_or_else(|| anyhow!("no handshake from the flight-software node within {} s", timeout.as_secs_f64()))?;
@@ -198,7 +158,7 @@ impl IoxLink {
             ep,
             peer,
             tag,
-            timing: opts.timing,
+            timeouts: opts.timeouts,
             realtime: opts.realtime,
             deadline: opts.deadline,
             period: Duration::from_secs_f64(1.0 / scn.config.controller.fdi_rate_hz),
@@ -207,7 +167,7 @@ impl IoxLink {
             t0: None,
             held: ActuatorCommand::at_rest(0, Mode::Standby),
             last_reply: Instant::now(),
-            t: Timings { rtt_ns: Vec::with_capacity(n_ticks + 1), ..Timings::default() },
+            t: TimingLog::with_capacity(n_ticks + 1),
             events: Vec::new(),
             events_lost: 0,
             telemetry: None,
@@ -267,7 +227,7 @@ impl IoxLink {
         let sent = Instant::now();
         self.t.first.get_or_insert(sent);
         let seq = self.send(frame, target, frame_kind::TICK)?;
-        let r = match self.wait(Wait::spin_then_block(self.timing.spin, self.timing.reply_timeout))? {
+        let r = match self.wait(Wait::spin_then_block(self.timeouts.spin, self.timeouts.reply_timeout))? {
             Some(r) => {
                 self.check_seq(&r)?;
                 r
@@ -292,13 +252,13 @@ impl IoxLink {
 
     /// No reply to frame `seq` in time: asks the node what it has sent.
     fn probe(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>, seq: u64) -> anyhow::Result<ReplyMsg> {
-        let ms = self.timing.reply_timeout.as_millis();
+        let ms = self.timeouts.reply_timeout.as_millis();
         let probe = self.send(frame, target, frame_kind::PROBE)?;
-        let deadline = Instant::now() + self.timing.reply_timeout;
+        let deadline = Instant::now() + self.timeouts.reply_timeout;
         let mut late = None;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let Some(r) = self.wait(Wait::spin_then_block(self.timing.spin, left))? else {
+            let Some(r) = self.wait(Wait::spin_then_block(self.timeouts.spin, left))? else {
                 self.peer.check()?;
                 bail!(
                     "the flight-software node hung: no reply to tick {} within {ms} ms and no answer to a probe within {ms} ms (the process is alive)",
@@ -349,10 +309,7 @@ impl IoxLink {
         }
         let sent = Instant::now();
         self.t.first.get_or_insert(sent);
-        let jitter = (sent - release).as_nanos() as u64;
-        let bin = JITTER_BINS_US.iter().position(|&e| jitter < e * 1000).unwrap_or(JITTER_BINS_US.len());
-        self.t.jitter_hist[bin] += 1;
-        self.t.jitter_max_ns = self.t.jitter_max_ns.max(jitter);
+        self.t.released(sent - release);
         let seq = self.send(frame, target, frame_kind::TICK)?;
         let deadline = release + self.deadline;
         loop {
@@ -378,7 +335,7 @@ impl IoxLink {
                     self.t.deadline_misses += 1;
                     self.telemetry = None;
                     let silent = self.last_reply.elapsed();
-                    if silent > 2 * self.timing.reply_timeout {
+                    if silent > 2 * self.timeouts.reply_timeout {
                         self.peer.check()?;
                         bail!(
                             "the flight-software node hung: no reply for {} ms (tick {}, {} deadline misses)",
@@ -400,10 +357,10 @@ impl IoxLink {
         self.stopped = true;
         let last = self.held.tick;
         self.send(&SensorFrame { tick: last, ..SensorFrame::default() }, &UnitQuaternion::identity(), frame_kind::STOP)?;
-        let deadline = Instant::now() + 2 * self.timing.reply_timeout;
+        let deadline = Instant::now() + 2 * self.timeouts.reply_timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            let Some(r) = self.wait(Wait::spin_then_block(self.timing.spin, left))? else {
+            let Some(r) = self.wait(Wait::spin_then_block(self.timeouts.spin, left))? else {
                 bail!("the flight-software node did not acknowledge the end of the run");
             };
             self.check_seq(&r)?;
@@ -438,108 +395,23 @@ impl IoxLink {
         self.ep.cleanup_dead_nodes();
     }
 
-    fn wall_s(&self) -> f64 {
-        match (self.t.first, self.t.last) {
-            (Some(a), Some(b)) => (b - a).as_secs_f64(),
-            _ => 0.0,
+    /// The run's timing figures (with the pacing in real time).
+    pub fn timing(&self) -> TimingFigures {
+        self.t.figures(self.realtime.then_some((self.period, self.deadline)))
+    }
+
+    /// `sil.json`: mode, link, timing, telemetry events (`complete`: the run reached its end).
+    pub fn stats(&self, complete: bool) -> SilStats {
+        SilStats {
+            complete,
+            events: self.events.iter().map(EventRecord::from).collect(),
+            events_lost: self.events_lost,
+            link: LinkInfo { file_prefix: link::prefix(&self.tag), tag: self.tag.clone(), transport: "iceoryx2".into() },
+            mode: if self.realtime { SilMode::Realtime } else { SilMode::Lockstep },
+            stop_error: None,
+            timing: self.timing(),
         }
     }
-
-    fn timing_json(&self) -> serde_json::Value {
-        let mut rtt = self.t.rtt_ns.clone();
-        let (median, p99, max) = percentiles_us(&mut rtt).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        let n = rtt.len() as u64;
-        let mut j = json!({
-            "ticks": n + self.t.deadline_misses,
-            "round_trip_us": { "median": finite(median), "p99": finite(p99), "max": finite(max) },
-            "wall_time_s": self.wall_s(),
-            "ticks_per_s": if self.wall_s() > 0.0 { (n + self.t.deadline_misses) as f64 / self.wall_s() } else { 0.0 },
-        });
-        if self.realtime {
-            let bins: Vec<serde_json::Value> =
-                self.t.jitter_hist.iter().enumerate().map(|(i, c)| json!({ "below_us": JITTER_BINS_US.get(i), "count": c })).collect();
-            j["period_us"] = json!(self.period.as_secs_f64() * 1e6);
-            j["deadline_us"] = json!(self.deadline.as_secs_f64() * 1e6);
-            j["deadline_misses"] = json!(self.t.deadline_misses);
-            j["late_replies"] = json!(self.t.late_replies);
-            j["release_jitter_max_us"] = json!(self.t.jitter_max_ns as f64 / 1e3);
-            j["release_jitter_histogram"] = json!(bins);
-        }
-        j
-    }
-
-    /// `sil.json`: mode, link, timing, telemetry events.
-    pub fn stats_json(&self, complete: bool) -> serde_json::Value {
-        json!({
-            "mode": if self.realtime { "realtime" } else { "lockstep" },
-            "link": { "transport": "iceoryx2", "tag": self.tag, "file_prefix": link::prefix(&self.tag) },
-            "complete": complete,
-            "timing": self.timing_json(),
-            "events": self.events.iter().map(|e| json!({"tick": e.tick, "severity": e.severity, "code": e.code, "strut": e.strut, "values": e.values})).collect::<Vec<_>>(),
-            "events_lost": self.events_lost,
-        })
-    }
-
-    /// The report's section on the link.
-    pub fn report_section(&self) -> String {
-        let j = self.timing_json();
-        let mut s = format!(
-            "\n## Software in the loop\n\nFlight software in a separate process over iceoryx2, {} mode, link `{}`.\n\n",
-            if self.realtime { "real-time" } else { "lockstep" },
-            self.tag
-        );
-        s += &format!(
-            "- ticks: {}, {:.0} ticks/s\n- round trip (frame out to command in): median {} us, p99 {} us, max {} us\n",
-            j["ticks"],
-            j["ticks_per_s"].as_f64().unwrap_or(0.0),
-            j["round_trip_us"]["median"],
-            j["round_trip_us"]["p99"],
-            j["round_trip_us"]["max"]
-        );
-        if self.realtime {
-            s += &format!(
-                "- paced at {} us, deadline {} us: {} deadline misses, {} late replies, release jitter max {:.1} us\n\n| release jitter | ticks |\n|---|---|\n",
-                j["period_us"],
-                j["deadline_us"],
-                j["deadline_misses"],
-                j["late_replies"],
-                j["release_jitter_max_us"].as_f64().unwrap_or(0.0)
-            );
-            for (i, c) in self.t.jitter_hist.iter().enumerate() {
-                let label = match JITTER_BINS_US.get(i) {
-                    Some(e) => format!("< {e} us"),
-                    None => format!(">= {} us", JITTER_BINS_US[JITTER_BINS_US.len() - 1]),
-                };
-                s += &format!("| {label} | {c} |\n");
-            }
-        }
-        s
-    }
-
-    /// One line for the terminal.
-    pub fn one_line(&self) -> String {
-        let j = self.timing_json();
-        let mut s = format!(
-            "sil: {} ticks, {:.0} ticks/s, round trip median {} us, p99 {} us, max {} us",
-            j["ticks"],
-            j["ticks_per_s"].as_f64().unwrap_or(0.0),
-            j["round_trip_us"]["median"],
-            j["round_trip_us"]["p99"],
-            j["round_trip_us"]["max"]
-        );
-        if self.realtime {
-            s += &format!(
-                ", {} deadline misses, release jitter max {:.1} us",
-                j["deadline_misses"],
-                j["release_jitter_max_us"].as_f64().unwrap_or(0.0)
-            );
-        }
-        s
-    }
-}
-
-fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() { json!((x * 1000.0).round() / 1000.0) } else { serde_json::Value::Null }
 }
 
 impl FswLink for IoxLink {
@@ -551,8 +423,8 @@ impl FswLink for IoxLink {
         self.telemetry.as_ref()
     }
 
-    fn realtime_summary(&self) -> Option<serde_json::Value> {
-        self.realtime.then(|| self.timing_json())
+    fn realtime_summary(&self) -> Option<TimingFigures> {
+        self.realtime.then(|| self.timing())
     }
 }
 
