@@ -1,13 +1,19 @@
-//! Regression tests of the run report and the run comparison (`fsw_sim::output::report`), on
-//! synthetic run directories written here (a decaying sinusoid, 6 struts).
+//! Regression tests of the run report and the run comparison (`fsw_sim::output::report`,
+//! `fsw_sim::output::compare`), on synthetic run directories written here (a decaying
+//! sinusoid, 6 struts, and a typed summary).
 
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use fsw_sim::output::plots::{Overlay, Timeseries};
-use fsw_sim::output::report::{self, COMPARE_FIGURES, REPORT_FIGURES};
+use fsw_sim::output::compare::{self, COMPARE_FIGURES};
+use fsw_sim::output::figures::Overlay;
+use fsw_sim::output::report::{self, REPORT_FIGURES};
+use fsw_sim::output::timeseries::{Timeseries, columns};
+use fsw_sim::run::fault_metrics::{Contacts, FaultFigures};
+use fsw_sim::run::metrics::Figures;
+use fsw_sim::run::summary::{FailureRecord, Summary};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
@@ -34,29 +40,9 @@ impl Drop for TempDir {
     }
 }
 
-/// The header of a 6-strut `timeseries.csv`, in the order `fsw-sim run` writes it.
+/// The header of `timeseries.csv` with `struts` struts.
 fn header(struts: usize) -> Vec<String> {
-    let mut names: Vec<String> =
-        ["time_s", "att_err_x_deg", "att_err_y_deg", "att_err_z_deg", "rate_x_rad_s", "rate_y_rad_s", "rate_z_rad_s"]
-            .iter()
-            .chain(&["up_dx_m", "up_dy_m", "up_dz_m", "up_rx_rad", "up_ry_rad", "up_rz_rad"])
-            .map(ToString::to_string)
-            .collect();
-    for i in 1..=struts {
-        names.push(format!("strut{i}_length_m"));
-        names.push(format!("strut{i}_force_n"));
-    }
-    for j in 1..=4 {
-        names.push(format!("gimbal{j}_angle_rad"));
-        names.push(format!("gimbal{j}_rate_rad_s"));
-    }
-    names.extend(
-        ["bus_torque_x_nm", "bus_torque_y_nm", "bus_torque_z_nm", "bus_force_x_n", "bus_force_y_n", "bus_force_z_n"]
-            .iter()
-            .chain(&["rotor_band_torque_rms_nm", "rate_jitter_rad_s"])
-            .map(ToString::to_string),
-    );
-    names
+    columns(struts).iter().map(|c| c.name()).collect()
 }
 
 /// A decaying-sinusoid run: `rows` samples at 100 Hz; `decay` sets the envelope time constant.
@@ -94,36 +80,50 @@ fn timeseries_csv(rows: usize, decay_s: f64, fractured: Option<usize>) -> String
     csv
 }
 
-fn summary_json(scenario: &str, failures: &str, rms: f64) -> String {
-    format!(
-        r#"{{
-  "scenario": "{scenario}",
-  "strut_model": "linear-spring-damper",
-  "controller": "pd-steering",
-  "seed": 42,
-  "failures": [{failures}],
-  "stable": true,
-  "settling_time_s": 31.25,
-  "pointing_error_rms_deg": {rms},
-  "pointing_error_max_deg": 5.0,
-  "rate_jitter_rms_rad_s": 1.234e-5,
-  "rotor_band_torque_rms_nm": 0.0351,
-  "max_bus_disturbance_torque_nm": 0.2513,
-  "sim_time_s": 60.0,
-  "wall_time_s": 1.5,
-  "verdict": "Settles in 31 s with the struts as given.",
-  "peak_strut_force_n": 2.1,
-  "notes": {{"free": "form"}}
-}}"#
-    )
+/// A summary of a stable run of `scenario` with its pointing error RMS `rms` (deg).
+fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
+    Summary {
+        scenario: scenario.to_string(),
+        config: "config/vip-reference.toml".to_string(),
+        n_struts: 6,
+        strut_model: "linear-spring-damper".to_string(),
+        controller: "pd-steering".to_string(),
+        seed: 42,
+        failures: fractured.map(|strut| FailureRecord { strut, kind: "fractured".to_string(), at: 10.0 }).into_iter().collect(),
+        figures: Figures {
+            stable: true,
+            settling_time_s: Some(31.25),
+            pointing_error_rms_deg: rms,
+            pointing_error_max_deg: 5.0,
+            rate_jitter_rms_rad_s: 1.234e-5,
+            rotor_band_torque_rms_nm: 0.0351,
+            max_bus_disturbance_torque_nm: 0.2513,
+        },
+        sim_time_s: 60.0,
+        wall_time_s: 1.5,
+        speed_x_real_time: 40.0,
+        complete: true,
+        error: None,
+        verdict: "Settles in 31 s with the struts as given.".to_string(),
+        faults: FaultFigures {
+            detections: Vec::new(),
+            false_alarms: Vec::new(),
+            end_stop_contacts: Contacts { count: 2, total_time_s: 0.25, after_detection: 0 },
+            lost_axes: Vec::new(),
+            controllable_pointing_error_rms_deg: rms,
+            controllable_pointing_error_max_deg: 5.0,
+            lost_axis_error_max_deg: 0.0,
+        },
+        realtime: None,
+    }
 }
 
-fn make_run(parent: &Path, name: &str, scenario: &str, fractured: Option<usize>, rms: f64) -> PathBuf {
+fn make_run(parent: &Path, name: &str, scenario: &str, fractured: Option<u8>, rms: f64) -> PathBuf {
     let dir = parent.join(name);
     fs::create_dir_all(&dir).unwrap();
-    fs::write(dir.join("timeseries.csv"), timeseries_csv(6000, if fractured.is_some() { 25.0 } else { 8.0 }, fractured)).unwrap();
-    let failures = fractured.map_or(String::new(), |i| format!(r#"{{"strut": {i}, "kind": "fractured", "at": 10.0}}"#));
-    fs::write(dir.join("summary.json"), summary_json(scenario, &failures, rms)).unwrap();
+    let csv = timeseries_csv(6000, if fractured.is_some() { 25.0 } else { 8.0 }, fractured.map(usize::from));
+    fs::write(dir.join("timeseries.csv"), csv).unwrap();
+    summary(scenario, fractured, rms).write(&dir).unwrap();
     dir
 }
 
@@ -177,7 +177,12 @@ fn report_of_one_run() {
         "| rotor-band torque RMS (80-120 Hz) | 0.0351 | N·m |",
         "| max bus disturbance torque | 0.2513 | N·m |",
         "| stable | yes |",
-        "| `peak_strut_force_n` | 2.1 | N |",
+        "| controllable-axes pointing error RMS | 0.0123 | deg |",
+        "| end-stop contacts | 2 |  |",
+        "| time in end-stop contact | 0.25 | s |",
+        "| complete | yes |  |",
+        "| configuration | config/vip-reference.toml |  |",
+        "End-stop contacts: 2 (0.25 s in contact; 0 after the last detection).",
         "6000 rows, 6 struts",
         "None (nominal struts).",
     ] {
@@ -192,7 +197,7 @@ fn comparison_of_two_runs() {
     let b = make_run(&tmp.0, "b", "strut3-fractured", Some(3), 0.0456);
     let out = tmp.0.join("cmp");
     let dirs = [a, b];
-    report::compare(&dirs, &out).unwrap();
+    compare::compare(&dirs, &out).unwrap();
 
     for (stem, overlay) in COMPARE_FIGURES.iter().zip(Overlay::ALL) {
         check_png(&out.join(format!("{stem}.png")));
@@ -201,11 +206,14 @@ fn comparison_of_two_runs() {
         let text = fs::read_to_string(&svg).unwrap();
         assert!(text.contains("nominal-slew") && text.contains("strut3-fractured"), "{} lacks a legend entry", svg.display());
     }
-    let table = report::compare_table(&dirs).unwrap();
+    let table = compare::compare_table(&dirs).unwrap();
     assert!(table.starts_with("| | nominal-slew | strut3-fractured |"), "{table}");
-    for needle in
-        ["| pointing error RMS [deg] | 0.0123 | 0.0456 |", "| failures | none | strut 3 fractured at 10 s |", "| seed | 42 | 42 |"]
-    {
+    for needle in [
+        "| pointing error RMS [deg] | 0.0123 | 0.0456 |",
+        "| failures | none | strut 3 fractured at 10 s |",
+        "| seed | 42 | 42 |",
+        "| wall-clock speed [x real time] | 40 | 40 |",
+    ] {
         assert!(table.contains(needle), "table lacks {needle:?}:\n{table}");
     }
     let md = fs::read_to_string(out.join("compare.md")).unwrap();
@@ -253,9 +261,13 @@ fn missing_files_are_named() {
     assert!(err.contains("summary.json") && err.contains(&dir.display().to_string()), "{err}");
     let ok = make_run(&tmp.0, "ok", "y", None, 0.1);
     let nowhere = tmp.0.join("nowhere");
-    let err = format!("{:#}", report::compare_table(&[ok, nowhere.clone()]).unwrap_err());
+    let err = format!("{:#}", compare::compare_table(&[ok, nowhere.clone()]).unwrap_err());
     assert!(err.contains(&nowhere.display().to_string()), "{err}");
-    assert!(report::compare(&[], &tmp.0.join("out")).is_err());
+    assert!(compare::compare(&[], &tmp.0.join("out")).is_err());
+    // A summary.json that is not one of this program's is named, not guessed at.
+    fs::write(dir.join("summary.json"), r#"{"scenario": "x", "failures": []}"#).unwrap();
+    let err = format!("{:#}", report::write_report(&dir).unwrap_err());
+    assert!(err.contains("summary.json") && err.contains("missing field"), "{err}");
 }
 
 #[test]
@@ -280,11 +292,16 @@ fn degenerate_runs_still_get_a_report() {
         let _ = writeln!(csv, "{}", row.join(","));
     }
     fs::write(dir.join("timeseries.csv"), &csv).unwrap();
-    fs::write(dir.join("summary.json"), r#"{"scenario": "flat", "failures": [], "stable": false, "settling_time_s": null}"#).unwrap();
+    // Not stable, never settled, the pointing error not finite (written as null, read as NaN).
+    let mut s = summary("flat", None, f64::NAN);
+    s.figures.stable = false;
+    s.figures.settling_time_s = None;
+    s.n_struts = 8;
+    s.write(&dir).unwrap();
     report::write_report(&dir).unwrap();
     let md = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("| settling time | not settled | s |") && md.contains("| stable | no |"), "{md}");
-    assert!(md.contains("| pointing error RMS | n/a | deg |"), "{md}");
+    assert!(md.contains("| pointing error RMS | NaN | deg |"), "{md}");
     assert!(md.contains("not drawn") && !md.contains("](disturbance.png)"), "{md}");
     assert!(md.contains("50 rows, 8 struts"), "{md}");
     for stem in ["attitude", "rate", "struts"] {

@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use fsw_sim::run::summary::Summary;
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
 use vip_tests::workspace_root;
@@ -81,8 +82,8 @@ fn assert_same_outputs(a: &Path, b: &Path) {
     assert_eq!(summary_without_timing(a), summary_without_timing(b), "summary.json of {} and {}", a.display(), b.display());
 }
 
-fn summary_json(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+fn summary(dir: &Path) -> Summary {
+    Summary::read(dir).unwrap()
 }
 
 fn s(p: &Path) -> &str {
@@ -210,9 +211,9 @@ fn sigkill_of_the_node_is_detected_within_1_s_and_cleaned_up() {
     assert!(!status.success(), "the plant exited 0 after its node was killed");
     assert!(msg.contains("died") && msg.contains("SIGKILL"), "the message should name the cause: {msg}");
     assert!(exit_after < Duration::from_secs(1), "the plant took {exit_after:?} to exit after the kill");
-    let summary = summary_json(&out);
-    assert_eq!(summary["complete"], false, "partial outputs must be marked");
-    assert!(summary["error"].as_str().unwrap().contains("died"));
+    let summary = summary(&out);
+    assert!(!summary.complete, "partial outputs must be marked");
+    assert!(summary.error.unwrap().contains("died"));
     let left = leftovers(&tag);
     assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
     // The same tag again: starts and completes.
@@ -248,9 +249,9 @@ fn link_faults_are_detected() {
         let out = d.join(inject.replace(':', "-"));
         let err = run_fail(&["sil", s(&scn), "--out", s(&out), "--node-arg=--inject", &format!("--node-arg={inject}")]);
         assert!(err.contains(what), "{inject}: expected {what:?} in: {err}");
-        let summary = summary_json(&out);
-        assert_eq!(summary["complete"], false, "{inject}");
-        assert!(summary["error"].as_str().unwrap().contains(what), "{inject}");
+        let summary = summary(&out);
+        assert!(!summary.complete, "{inject}");
+        assert!(summary.error.unwrap().contains(what), "{inject}");
     }
 }
 
@@ -261,8 +262,8 @@ fn realtime_run_reports_timing() {
     let (rt, one) = (d.join("rt"), d.join("run"));
     run_ok(&["sil", s(&scn), "--out", s(&rt), "--realtime"]);
     run_ok(&["run", s(&scn), "--out", s(&one)]);
-    let sum = summary_json(&rt);
-    let t = &sum["realtime"];
+    let sum = summary(&rt);
+    let t = &sum.realtime.expect("a real-time run has real-time figures");
     for key in ["ticks", "deadline_misses", "late_replies", "release_jitter_max_us", "release_jitter_histogram"] {
         assert!(!t[key].is_null(), "summary.json realtime.{key} missing: {t}");
     }

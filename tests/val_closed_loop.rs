@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use fsw_sim::input::scenario::{Scenario, load_scenario};
+use fsw_sim::output::run_dir;
 use fsw_sim::run::{self, summary};
 use vip_model::{Failure, FailureKind};
 use vip_tests::workspace_root;
@@ -90,8 +91,8 @@ fn regress_same_seed_same_timeseries() {
     scn.duration_s = 25.0;
     let dir = std::env::temp_dir().join(format!("vip-determinism-{}", std::process::id()));
     let (a, b) = (dir.join("a"), dir.join("b"));
-    run::run(&scn, Some(&a), |_| {}).unwrap();
-    run::run(&scn, Some(&b), |_| {}).unwrap();
+    run_dir::run(&scn, &a, |_| {}).unwrap();
+    run_dir::run(&scn, &b, |_| {}).unwrap();
     let read = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     let (ta, tb) = (read(&a), read(&b));
     assert!(ta.len() > 100_000, "a real time series: {} bytes", ta.len());
@@ -99,7 +100,7 @@ fn regress_same_seed_same_timeseries() {
     // A different seed changes the noise, hence the file.
     scn.seed += 1;
     let c = dir.join("c");
-    run::run(&scn, Some(&c), |_| {}).unwrap();
+    run_dir::run(&scn, &c, |_| {}).unwrap();
     assert!(read(&c) != ta, "another seed gave the same time series");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -127,7 +127,7 @@ fn val_no_false_alarm_in_one_hour() {
 fn val_f32_flight_software_tracks_f64() {
     use fsw_sim::fsw::fault_params::fault_aware_params;
     use fsw_sim::link::FswLink;
-    use fsw_sim::output::plots::Timeseries;
+    use fsw_sim::run::Row;
     use nalgebra::UnitQuaternion;
     use vip_fsw::{ActuatorCommand, FaultAwareController, SensorFrame};
 
@@ -169,21 +169,18 @@ fn val_f32_flight_software_tracks_f64() {
 
     let mut scn = scenario("fractured-strut-1.toml");
     scn.controller = ControllerKind::FaultAware;
-    let dir = std::env::temp_dir().join(format!("vip-f32-{}", std::process::id()));
-    let s64 = run::run(&scn, Some(&dir.join("f64")), |_| {}).unwrap().summary;
+    let (mut a, mut b) = (Vec::<Row>::new(), Vec::<Row>::new());
+    let s64 = run::run(&scn, Some(&mut a), |_| {}).unwrap().summary;
     let p = fault_aware_params::<f32>(&scn.config, scn.fault_aware.dither_n).unwrap();
     let mut link = F32Link(FaultAwareController::new(&p).unwrap(), UnitQuaternion::identity());
-    let s32 = run::run_with(&scn, Some(&dir.join("f32")), &mut link, |_| {}).unwrap().summary;
-    let a = Timeseries::read_csv(&dir.join("f64").join("timeseries.csv")).unwrap();
-    let b = Timeseries::read_csv(&dir.join("f32").join("timeseries.csv")).unwrap();
+    let s32 = run::run_with(&scn, Some(&mut b), &mut link, |_| {}).unwrap().summary;
+    assert!(a.len() == b.len() && a.len() > 1000, "{} and {} rows", a.len(), b.len());
     let mut worst: f64 = 0.0;
-    for axis in ["x", "y", "z"] {
-        let name = format!("att_err_{axis}_deg");
-        for (x, y) in a.require(&name).unwrap().iter().zip(b.require(&name).unwrap()) {
-            worst = worst.max((x - y).abs());
+    for (x, y) in a.iter().zip(&b) {
+        for (ex, ey) in x.att_err_deg.iter().zip(&y.att_err_deg) {
+            worst = worst.max((ex - ey).abs());
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
     println!(
         "f32 vs f64: attitude error differs by {worst:.2e} deg at most; pointing {:.5} vs {:.5} deg",
         s32.figures.pointing_error_rms_deg, s64.figures.pointing_error_rms_deg

@@ -3,8 +3,7 @@
 use fsw_sim::analysis::margins::{self, MarginOptions};
 use fsw_sim::input::failures::FailureSpec;
 use fsw_sim::input::scenario::load_scenario;
-use fsw_sim::output::plots::Timeseries;
-use fsw_sim::run;
+use fsw_sim::run::{self, Row};
 use vip_model::{Failure, FailureKind};
 use vip_tests::{reference, workspace_root};
 
@@ -17,21 +16,19 @@ use vip_tests::{reference, workspace_root};
 fn val_margins_verdicts_match_nonlinear_runs() {
     let cfg = reference();
     let base = load_scenario(&workspace_root().join("scenarios").join("nominal.toml")).unwrap();
-    let dir = std::env::temp_dir().join(format!("vip-margins-{}", std::process::id()));
     let mut disagreements = Vec::new();
     for set in margins::single_failure_sets(&cfg) {
         let verdict = margins::margins(&cfg, &set, &MarginOptions::default()).unwrap();
         let mut scn = base.clone();
         scn.duration_s = 60.0;
         scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
-        let out = dir.join(format!("run-{}", set.iter().map(|f| f.to_string().replace(':', "-")).collect::<String>()));
-        let summary = run::run(&scn, Some(&out), |_| {}).unwrap().summary;
-        let ts = Timeseries::read_csv(&out.join("timeseries.csv")).unwrap();
+        let mut rows = Vec::<Row>::new();
+        let summary = run::run(&scn, Some(&mut rows), |_| {}).unwrap().summary;
         let mut reached = false;
         let mut near = false;
         let mut failed_end_mm = None;
         for (i, s) in cfg.struts.iter().enumerate() {
-            let l = ts.require(&format!("strut{}_length_m", s.id)).unwrap();
+            let l: Vec<f64> = rows.iter().map(|r| r.strut_length_m[i]).collect();
             let l0 = cfg.natural_length_m(s);
             let peak = l.iter().map(|x| (x - l0).abs()).fold(0.0, f64::max);
             let stroke = cfg.struts[i].params.stroke_limit_m;
@@ -54,7 +51,6 @@ fn val_margins_verdicts_match_nonlinear_runs() {
             disagreements.push(label);
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(disagreements.is_empty(), "verdicts disagree with the nonlinear runs for {disagreements:?}");
 }
 

@@ -20,7 +20,7 @@ use crate::analysis::linear::{self, BodePoint, Input, LinearOptions, Output, Sta
 use crate::analysis::margins::{self, MarginOptions, MarginResult};
 use crate::analysis::modes::{self, BusMode, ModalResult};
 use crate::input::failures::FailureSpec;
-use crate::output::plots::{LinePlot, Series};
+use crate::output::plot::{LinePlot, Series};
 
 /// One labelled curve of a Bode diagram.
 #[derive(Debug, Clone)]

@@ -67,7 +67,7 @@ pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_message(format!("{} ({} s)", scn.name, scn.duration_s));
-    let result = crate::run::run(&scn, Some(&dir), |f| bar.set_position((f * 1000.0) as u64))?;
+    let result = crate::output::run_dir::run(&scn, &dir, |f| bar.set_position((f * 1000.0) as u64))?;
     bar.finish_and_clear();
     crate::output::report::write_report(&dir)?;
     let s = &result.summary;
@@ -104,8 +104,8 @@ pub fn run(scenario: &Path, out: Option<&Path>) -> anyhow::Result<()> {
 /// `fsw-sim compare`: a table and overlaid plots of several runs.
 pub fn compare(dirs: &[std::path::PathBuf], out: Option<&Path>) -> anyhow::Result<()> {
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join("compare"));
-    crate::output::report::compare(dirs, &out)?;
-    let table = crate::output::report::compare_table(dirs)?;
+    crate::output::compare::compare(dirs, &out)?;
+    let table = crate::output::compare::compare_table(dirs)?;
     println!("{table}");
     println!("plots and compare.md in {}", out.display());
     Ok(())

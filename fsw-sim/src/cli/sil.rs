@@ -24,7 +24,7 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
         .with_context(|| format!("writing {}", dir.join("sil.json").display()))?;
     let mode = if opts.realtime { "real time" } else { "lockstep" };
     eprintln!("sil: {} ({mode}), flight software in {}", scn.name, link.peer_description());
-    let result = crate::run::run_with(&scn, Some(&dir), &mut link, |_| {});
+    let result = crate::output::run_dir::run_with(&scn, &dir, &mut link, |_| {});
     let result = match result {
         Ok(r) => r,
         Err(e) => {

@@ -1,4 +1,20 @@
-//! What a run leaves behind for people: plots, the run report, comparisons of runs.
+//! What a run leaves behind for people, above `run` (which never calls in here: the
+//! loop hands its rows to a [`crate::run::RowSink`] that this folder provides).
+//!
+//! ```text
+//!   timeseries  timeseries.csv: the columns (defined once), the writer (a RowSink), the reader
+//!   run_dir     a scenario run into a directory: timeseries.csv + summary.json; the check
+//!   plot        LinePlot and Series: axes, ticks, legend, the embedded font; .png + .svg
+//!   figures     the figures of one run and the overlays of a comparison, by column
+//!   rows        the summary quantities the tables show: label, unit, text
+//!   report      report.md of one run, from the typed Summary and the time series
+//!   compare     compare.md and the overlays of several runs
+//! ```
 
-pub mod plots;
+pub mod compare;
+pub mod figures;
+pub mod plot;
 pub mod report;
+pub mod rows;
+pub mod run_dir;
+pub mod timeseries;

@@ -16,7 +16,7 @@
 //!   pointing error (`metrics`).
 
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vip_fsw::FaultKind;
 use vip_fsw::events::EventCode;
 use vip_model::dynamics::Evaluation;
@@ -25,14 +25,15 @@ use vip_msgs::TelemetryMsg;
 
 use crate::analysis::mechanism::mechanism;
 use crate::run::metrics::WINDOW_FRACTION;
+use crate::run::summary::nan_if_null;
 
 /// One detection.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
     /// Strut id.
     pub strut: u8,
-    /// `fractured` or `stuck`.
-    pub kind: &'static str,
+    /// `fractured` or `stuck` (`vip_fsw::FaultKind::name`).
+    pub kind: String,
     /// Onset in the scenario, s.
     pub onset_s: f64,
     /// Tick time of the isolation, s.
@@ -42,18 +43,18 @@ pub struct Detection {
 }
 
 /// One false alarm.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FalseAlarm {
     /// Strut id.
     pub strut: u8,
-    /// The kind reported.
-    pub kind: &'static str,
+    /// The kind reported (`vip_fsw::FaultKind::name`).
+    pub kind: String,
     /// When, s.
     pub at_s: f64,
 }
 
 /// End-stop contacts.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Contacts {
     /// Contacts (rising edges over all struts).
     pub count: u32,
@@ -64,7 +65,7 @@ pub struct Contacts {
 }
 
 /// A lost axis.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LostAxis {
     /// The fractured strut.
     pub strut: u8,
@@ -73,7 +74,7 @@ pub struct LostAxis {
 }
 
 /// The failure figures of `summary.json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FaultFigures {
     /// Detections.
     pub detections: Vec<Detection>,
@@ -84,10 +85,13 @@ pub struct FaultFigures {
     /// Lost axes.
     pub lost_axes: Vec<LostAxis>,
     /// RMS of the error without the lost axes, last 20 %, deg.
+    #[serde(deserialize_with = "nan_if_null")]
     pub controllable_pointing_error_rms_deg: f64,
     /// Maximum of the same, deg.
+    #[serde(deserialize_with = "nan_if_null")]
     pub controllable_pointing_error_max_deg: f64,
     /// Largest error about a lost axis over the run, deg.
+    #[serde(deserialize_with = "nan_if_null")]
     pub lost_axis_error_max_deg: f64,
 }
 
@@ -146,7 +150,7 @@ impl FaultTracker {
                 Some(f) if !already => {
                     self.detections.push(Detection {
                         strut,
-                        kind: kind.name(),
+                        kind: kind.name().to_string(),
                         onset_s: f.at_s,
                         detected_s: t,
                         latency_ms: 1e3 * (t - f.at_s),
@@ -158,7 +162,7 @@ impl FaultTracker {
                         self.lost.push(LostAxis { strut, axis: m.lost_axis });
                     }
                 }
-                _ => self.false_alarms.push(FalseAlarm { strut, kind: kind.name(), at_s: t }),
+                _ => self.false_alarms.push(FalseAlarm { strut, kind: kind.name().to_string(), at_s: t }),
             }
         }
     }

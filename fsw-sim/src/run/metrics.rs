@@ -15,6 +15,8 @@
 
 use nalgebra::Vector3;
 
+use crate::run::summary::nan_if_null;
+
 /// A biquad section `y = (b0 x + b1 x1 + b2 x2 - a1 y1 - a2 y2)`.
 #[derive(Debug, Clone, Copy)]
 pub struct Biquad {
@@ -137,21 +139,26 @@ pub struct Filtered {
 }
 
 /// The figures of a finished run.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Figures {
     /// See `docs/results.md`.
     pub stable: bool,
     /// Last time an axis error exceeded 0.01 deg; `None` if it still does at the end.
     pub settling_time_s: Option<f64>,
     /// RMS of the error norm over the last 20 %, deg.
+    #[serde(deserialize_with = "nan_if_null")]
     pub pointing_error_rms_deg: f64,
     /// Maximum of the error norm over the last 20 %, deg.
+    #[serde(deserialize_with = "nan_if_null")]
     pub pointing_error_max_deg: f64,
     /// RMS of the > 1 Hz bus rate norm over the last 20 %, rad/s.
+    #[serde(deserialize_with = "nan_if_null")]
     pub rate_jitter_rms_rad_s: f64,
     /// RMS of the 80-120 Hz bus torque norm over the last 20 %, N m.
+    #[serde(deserialize_with = "nan_if_null")]
     pub rotor_band_torque_rms_nm: f64,
     /// Maximum of the > 1 Hz bus torque norm over the last 20 %, N m.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_bus_disturbance_torque_nm: f64,
 }
 

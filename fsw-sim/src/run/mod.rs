@@ -1,59 +1,105 @@
-//! The closed-loop simulation of one scenario: plant (bus, up platform, struts), CMG
-//! cluster, sensors, figures of merit and outputs on one side, the flight software on
-//! the other, behind [`FswLink`] ("given the sensor frame of tick k, the command of
-//! tick k"). [`run`] calls the controller directly ([`InProcess`]); the software in
-//! the loop (`crate::sil`) runs the same [`run_with`] through shared memory.
+//! The closed loop of one scenario: plant (bus, up platform, struts), CMG cluster,
+//! sensors and figures of merit on one side, the flight software on the other, behind
+//! [`FswLink`] ("given the sensor frame of tick k, the command of tick k"). [`run`]
+//! calls the controller in-process ([`InProcess`]); the software in the loop
+//! (`crate::link::iceoryx`) runs the same [`run_with`] through shared memory.
+//!
+//! ```text
+//!   mod.rs          run / run_with: set-up, the loop (Loop::tick, Loop::step), the Summary
+//!   metrics.rs      figures of merit, filtered online at the base tick
+//!   fault_metrics   detections, false alarms, end-stop contacts, lost axes
+//!   summary.rs      summary.json (Summary, read and written by serde) and the verdict
+//! ```
 //!
 //! Timing: the plant advances by the scenario's step `h` (RK4, the CMG gimbals in the
 //! same stages, the rotor imbalance evaluated at every stage time). Every
 //! `k = 1 / (fdi_rate h)` plant steps is a base tick of the flight software: the
 //! sensors sample the plant, the flight software steps once and its gimbal-rate
 //! command is held until the next tick (zero-order hold). The figures of merit are
-//! sampled at the base tick; the time series is written at the output rate.
+//! sampled at the base tick; a [`Row`] goes to the caller's [`RowSink`] at the output
+//! rate (capped at the base tick rate). The loop writes no files: `crate::output`
+//! holds the sink that writes `timeseries.csv`, and [`Summary::write`] the summary.
 
 pub mod fault_metrics;
 pub mod metrics;
 pub mod summary;
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use anyhow::Context;
 use nalgebra::{UnitQuaternion, Vector3};
 use vip_fsw::SensorFrame;
 use vip_model::cmg::{CmgCluster, CmgState};
+use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_model::dynamics::Evaluation;
 use vip_model::sensors::{Measurements, SensorSuite};
-use vip_model::{Inputs, Plant, PlantState};
+use vip_model::{Inputs, Plant, PlantState, StepError};
 
 use crate::input::scenario::Scenario;
 use crate::link::{FswLink, InProcess};
-use crate::run::metrics::Metrics;
+use fault_metrics::FaultTracker;
+use metrics::{Metrics, Rms};
 use summary::{FailureRecord, Summary, lost_axes_note, verdict};
 
-/// The time-series columns, in order (strut and gimbal columns expanded).
-pub fn columns(n_struts: usize) -> Vec<String> {
-    let mut c: Vec<String> = ["time_s", "att_err_x_deg", "att_err_y_deg", "att_err_z_deg", "rate_x_rad_s", "rate_y_rad_s", "rate_z_rad_s"]
-        .iter()
-        .chain(["up_dx_m", "up_dy_m", "up_dz_m", "up_rx_rad", "up_ry_rad", "up_rz_rad"].iter())
-        .map(|s| s.to_string())
-        .collect();
-    for i in 1..=n_struts {
-        c.push(format!("strut{i}_length_m"));
-        c.push(format!("strut{i}_force_n"));
+/// What the run records at an output tick: one row of the time series. Plain numbers,
+/// copied, so that handing one to a [`RowSink`] allocates nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Nominal time of the tick, s.
+    pub time_s: f64,
+    /// Attitude error: rotation vector of the rotation from the target to the bus, deg.
+    pub att_err_deg: [f64; 3],
+    /// True bus angular rate, bus frame, rad/s.
+    pub rate_rad_s: [f64; 3],
+    /// Up-platform position minus its reference position, bus frame, m.
+    pub up_offset_m: [f64; 3],
+    /// Up-platform attitude relative to the bus, rotation vector, rad.
+    pub up_rotation_rad: [f64; 3],
+    /// Number of struts: the meaningful first entries of the strut arrays.
+    pub n_struts: usize,
+    /// Strut lengths, m, by strut index.
+    pub strut_length_m: [f64; MAX_STRUTS],
+    /// Strut axial forces (tension positive), N, by strut index.
+    pub strut_force_n: [f64; MAX_STRUTS],
+    /// Gimbal angles, rad, by CMG index.
+    pub gimbal_angle_rad: [f64; NUM_CMGS],
+    /// Gimbal rates, rad/s, by CMG index.
+    pub gimbal_rate_rad_s: [f64; NUM_CMGS],
+    /// Torque the struts apply to the bus about its centre of mass, bus frame, N m.
+    pub bus_torque_nm: [f64; 3],
+    /// Force the struts apply to the bus, bus frame, N.
+    pub bus_force_n: [f64; 3],
+    /// RMS of the 80-120 Hz bus torque norm over the base ticks since the last row, N m.
+    pub rotor_band_torque_rms_nm: f64,
+    /// Norm of the > 1 Hz high-passed bus rate at this tick, rad/s.
+    pub rate_jitter_rad_s: f64,
+}
+
+/// Where the rows of a run go (`crate::output::timeseries::TimeseriesWriter` writes
+/// `timeseries.csv`; a `Vec<Row>` keeps them in memory). An error ends the run with it.
+pub trait RowSink {
+    /// Before the first tick, after the set-up: the number of struts of every row.
+    fn begin(&mut self, n_struts: usize) -> anyhow::Result<()>;
+    /// One row, in time order.
+    fn row(&mut self, row: &Row) -> anyhow::Result<()>;
+    /// After the last tick (also of a run that stopped early).
+    fn end(&mut self) -> anyhow::Result<()>;
+}
+
+impl RowSink for Vec<Row> {
+    fn begin(&mut self, _n_struts: usize) -> anyhow::Result<()> {
+        Ok(())
     }
-    for j in 1..=vip_model::consts::NUM_CMGS {
-        c.push(format!("gimbal{j}_angle_rad"));
-        c.push(format!("gimbal{j}_rate_rad_s"));
+
+    fn row(&mut self, row: &Row) -> anyhow::Result<()> {
+        self.push(*row);
+        Ok(())
     }
-    for s in ["bus_torque_x_nm", "bus_torque_y_nm", "bus_torque_z_nm", "bus_force_x_n", "bus_force_y_n", "bus_force_z_n"] {
-        c.push(s.to_string());
+
+    fn end(&mut self) -> anyhow::Result<()> {
+        Ok(())
     }
-    c.push("rotor_band_torque_rms_nm".into());
-    c.push("rate_jitter_rad_s".into());
-    c
 }
 
 /// The sensor frame the flight software receives.
@@ -101,130 +147,219 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-/// Runs `scn` in one process. With `out`, writes `timeseries.csv` and `summary.json`
-/// there (the caller adds plots and the report). `progress` is called with the fraction done.
-pub fn run(scn: &Scenario, out: Option<&Path>, progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
-    run_with(scn, out, &mut InProcess::new(scn)?, progress)
+/// Runs `scn` in one process, handing its rows to `rows` if given (the caller writes
+/// the summary). `progress` is called with the fraction done.
+pub fn run(scn: &Scenario, rows: Option<&mut dyn RowSink>, progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
+    run_with(scn, rows, &mut InProcess::new(scn)?, progress)
 }
 
 /// Runs `scn` with the flight software behind `fsw`: the plant side of [`run`].
-pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut progress: impl FnMut(f64)) -> anyhow::Result<RunResult> {
-    let cfg = &scn.config;
-    let h = scn.step_s;
+///
+/// A plant or link failure in the loop stops the run and is reported in the summary
+/// (`complete: false`, `error`), with the rows up to it; an error of `rows` or of the
+/// set-up is returned.
+pub fn run_with(
+    scn: &Scenario,
+    mut rows: Option<&mut dyn RowSink>,
+    fsw: &mut dyn FswLink,
+    mut progress: impl FnMut(f64),
+) -> anyhow::Result<RunResult> {
     let started = Instant::now();
-    let mut plant = Plant::new(cfg, scn.strut_model, h);
-    for f in &scn.failures {
-        plant.schedule(*f).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut lp = Loop::new(scn)?;
+    if let Some(r) = rows.as_deref_mut() {
+        r.begin(scn.config.n_struts())?;
     }
-    plant.set_state(initial_state(plant.state(), scn.initial.attitude_error_deg, scn.initial.rate_deg_s));
-    let cluster = CmgCluster::new(&cfg.cmg, scn.disturbances.imbalance);
-    let mut gimbals = CmgState::default();
-    let mut sensors =
-        SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).map_err(|e| anyhow::anyhow!("sensors: {e}"))?;
-    let base_hz = cfg.controller.fdi_rate_hz;
-    let per_tick = scn.steps_per_fsw_tick();
-    // Rows are written at base ticks: the output rate is capped at the monitor rate.
-    let ticks_per_row = (scn.steps_per_output() / per_tick).max(1);
-    let n_steps = scn.n_steps();
-    let n_struts = cfg.n_struts();
-    let slew_q = scn.slew.map(|s| UnitQuaternion::from_scaled_axis(Vector3::from(s.target_deg).map(f64::to_radians)));
-    let reference_error = scn
-        .initial
-        .attitude_error_deg
-        .iter()
-        .map(|x| x * x)
-        .sum::<f64>()
-        .sqrt()
-        .max(scn.slew.map_or(0.0, |s| Vector3::from(s.target_deg).norm()));
+    let error = lp.run(fsw, rows.as_deref_mut(), &mut progress)?;
+    progress(1.0);
+    if let Some(r) = rows {
+        r.end()?;
+    }
+    Ok(RunResult { summary: lp.finish(error, fsw, started) })
+}
 
-    let mut csv = match out {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-            let path = dir.join("timeseries.csv");
-            let mut w = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
-            writeln!(w, "{}", columns(n_struts).join(","))?;
-            Some(w)
+/// The plant side of a run from its set-up to its summary: what the loop carries from
+/// one step to the next.
+struct Loop<'a> {
+    scn: &'a Scenario,
+    plant: Plant,
+    cluster: CmgCluster,
+    gimbals: CmgState,
+    sensors: SensorSuite,
+    metrics: Metrics,
+    faults: FaultTracker,
+    /// Plant steps per base tick.
+    per_tick: u64,
+    /// Base ticks per row.
+    ticks_per_row: u64,
+    n_steps: u64,
+    slew_q: Option<UnitQuaternion<f64>>,
+    target: UnitQuaternion<f64>,
+    /// Gimbal-rate command, rad/s, held between base ticks.
+    rate_cmd: [f64; NUM_CMGS],
+    /// Strut actuator forces, N, held like the gimbal rates (the fault-aware monitor's dither).
+    strut_cmd: [f64; MAX_STRUTS],
+    /// The rotor-band torque since the last row.
+    band: Rms,
+    /// Rotor phasor turns over h/2 and h.
+    half_turn: [(f64, f64); NUM_CMGS],
+    full_turn: [(f64, f64); NUM_CMGS],
+    /// Nominal time of the last step begun, s.
+    t_reached: f64,
+}
+
+impl<'a> Loop<'a> {
+    fn new(scn: &'a Scenario) -> anyhow::Result<Self> {
+        let cfg = &scn.config;
+        let h = scn.step_s;
+        let mut plant = Plant::new(cfg, scn.strut_model, h);
+        for f in &scn.failures {
+            plant.schedule(*f)?;
         }
-        None => None,
-    };
-    let mut metrics = Metrics::new(scn.duration_s, base_hz);
-    let mut target = UnitQuaternion::identity();
-    let mut rate_cmd = [0.0; 4];
-    // Strut actuator forces, held like the gimbal rates (the fault-aware monitor's dither).
-    let mut strut_cmd = [0.0; vip_model::consts::MAX_STRUTS];
-    let mut faults = crate::run::fault_metrics::FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz);
-    let mut band_sq = 0.0;
-    let mut band_n = 0u32;
-    let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
-    let mut error: Option<String> = None;
-    let mut t_reached = 0.0;
-    let mut row = String::new();
-    for i in 0..=n_steps {
-        // The nominal instant of this step (the plant's own clock sums the steps and
-        // drifts from it by rounding, 4e-10 s over 120 s).
-        let t = i as f64 * h;
-        t_reached = t;
-        if i.is_multiple_of(per_tick) {
-            let tick = i / per_tick;
-            if let (Some(s), Some(q)) = (scn.slew, slew_q)
-                && t + 1e-9 >= s.at_s
-                && target != q
-            {
-                target = q;
-            }
-            let mut inputs = cmg_loads(&cluster, t, plant.state(), &gimbals);
-            inputs.strut_actuator_n = strut_cmd;
-            let eval = match plant.evaluate(&inputs) {
-                Ok(e) => e,
-                Err(e) => {
-                    error = Some(e.to_string());
-                    break;
+        plant.set_state(initial_state(plant.state(), scn.initial.attitude_error_deg, scn.initial.rate_deg_s));
+        let cluster = CmgCluster::new(&cfg.cmg, scn.disturbances.imbalance);
+        let sensors = SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).context("sensors")?;
+        let base_hz = cfg.controller.fdi_rate_hz;
+        let per_tick = scn.steps_per_fsw_tick();
+        let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
+        Ok(Self {
+            scn,
+            plant,
+            cluster,
+            gimbals: CmgState::default(),
+            sensors,
+            metrics: Metrics::new(scn.duration_s, base_hz),
+            faults: FaultTracker::new(cfg, &scn.failures, scn.duration_s, 1.0 / base_hz),
+            per_tick,
+            // Rows are written at base ticks: the output rate is capped at the monitor rate.
+            ticks_per_row: (scn.steps_per_output() / per_tick).max(1),
+            n_steps: scn.n_steps(),
+            slew_q: scn.slew.map(|s| UnitQuaternion::from_scaled_axis(Vector3::from(s.target_deg).map(f64::to_radians))),
+            target: UnitQuaternion::identity(),
+            rate_cmd: [0.0; NUM_CMGS],
+            strut_cmd: [0.0; MAX_STRUTS],
+            band: Rms::default(),
+            half_turn,
+            full_turn,
+            t_reached: 0.0,
+        })
+    }
+
+    /// Steps to the end, or to the plant or link failure that stops the run (returned).
+    fn run(
+        &mut self,
+        fsw: &mut dyn FswLink,
+        mut rows: Option<&mut (dyn RowSink + '_)>,
+        progress: &mut dyn FnMut(f64),
+    ) -> anyhow::Result<Option<String>> {
+        for i in 0..=self.n_steps {
+            // The nominal instant of this step (the plant's own clock sums the steps and
+            // drifts from it by rounding, 4e-10 s over 120 s).
+            let t = i as f64 * self.scn.step_s;
+            self.t_reached = t;
+            if i.is_multiple_of(self.per_tick) {
+                let tick = i / self.per_tick;
+                if let ControlFlow::Break(e) = self.tick(tick, t, fsw, rows.as_deref_mut())? {
+                    return Ok(Some(e));
                 }
-            };
-            let m = sensors.sample(tick, t, plant.state(), &eval, &gimbals);
-            let cmd = match fsw.exchange(&sensor_frame(m), &target) {
-                Ok(c) => c,
-                Err(e) => {
-                    error = Some(format!("flight-software link: {e:#}"));
-                    break;
+                if tick.is_multiple_of(1000) {
+                    progress(i as f64 / self.n_steps as f64);
                 }
-            };
-            rate_cmd = cmd.gimbal_rate_cmd_rad_s;
-            strut_cmd = cmd.strut_force_cmd_n;
-            if let Some(tm) = fsw.telemetry() {
-                faults.telemetry(t, tm);
             }
-            let s = plant.state();
-            let err_deg = (target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
-            faults.plant(t, &eval, &err_deg);
-            let filtered = metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
-            band_sq += filtered.rotor_band_torque_nm.powi(2);
-            band_n += 1;
-            if tick.is_multiple_of(ticks_per_row)
-                && let Some(w) = csv.as_mut()
-            {
-                let rms = (band_sq / f64::from(band_n.max(1))).sqrt();
-                (band_sq, band_n) = (0.0, 0);
-                format_row(&mut row, t, &err_deg, s, &plant, &eval, &gimbals, rms, filtered.rate_jitter_rad_s);
-                w.write_all(row.as_bytes())?;
+            if i == self.n_steps {
+                break;
             }
-            if tick.is_multiple_of(1000) {
-                progress(i as f64 / n_steps as f64);
+            if let Err(e) = self.step() {
+                return Ok(Some(e.to_string()));
             }
         }
-        if i == n_steps {
-            break;
+        Ok(None)
+    }
+
+    /// Base tick `tick` at `t`: sensors, one exchange with the flight software, figures
+    /// of merit, and the row if one is due.
+    fn tick(
+        &mut self,
+        tick: u64,
+        t: f64,
+        fsw: &mut dyn FswLink,
+        rows: Option<&mut (dyn RowSink + '_)>,
+    ) -> anyhow::Result<ControlFlow<String>> {
+        if let (Some(s), Some(q)) = (self.scn.slew, self.slew_q)
+            && t + 1e-9 >= s.at_s
+            && self.target != q
+        {
+            self.target = q;
         }
-        let cmd = rate_cmd;
+        let mut inputs = cmg_loads(&self.cluster, t, self.plant.state(), &self.gimbals);
+        inputs.strut_actuator_n = self.strut_cmd;
+        let eval = match self.plant.evaluate(&inputs) {
+            Ok(e) => e,
+            Err(e) => return Ok(ControlFlow::Break(e.to_string())),
+        };
+        let m = self.sensors.sample(tick, t, self.plant.state(), &eval, &self.gimbals);
+        let cmd = match fsw.exchange(&sensor_frame(m), &self.target) {
+            Ok(c) => c,
+            Err(e) => return Ok(ControlFlow::Break(format!("flight-software link: {e:#}"))),
+        };
+        self.rate_cmd = cmd.gimbal_rate_cmd_rad_s;
+        self.strut_cmd = cmd.strut_force_cmd_n;
+        if let Some(tm) = fsw.telemetry() {
+            self.faults.telemetry(t, tm);
+        }
+        let s = self.plant.state();
+        let err_deg = (self.target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
+        self.faults.plant(t, &eval, &err_deg);
+        let filtered = self.metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
+        self.band.push(filtered.rotor_band_torque_nm);
+        if tick.is_multiple_of(self.ticks_per_row)
+            && let Some(sink) = rows
+        {
+            let band_rms = std::mem::take(&mut self.band).value();
+            sink.row(&self.row(t, &err_deg, &eval, band_rms, filtered.rate_jitter_rad_s))?;
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+
+    fn row(&self, t: f64, err_deg: &Vector3<f64>, eval: &Evaluation, band_rms: f64, jitter: f64) -> Row {
+        let s = self.plant.state();
+        let rel_pos = s.up_position_in_bus_m() - self.plant.model().up_position_bus_m;
+        let rel_rot = s.up_attitude_in_bus().scaled_axis();
+        let mut row = Row {
+            time_s: t,
+            att_err_deg: (*err_deg).into(),
+            rate_rad_s: s.bus.omega_rad_s.into(),
+            up_offset_m: rel_pos.into(),
+            up_rotation_rad: rel_rot.into(),
+            n_struts: eval.n_struts,
+            strut_length_m: [0.0; MAX_STRUTS],
+            strut_force_n: [0.0; MAX_STRUTS],
+            gimbal_angle_rad: self.gimbals.gimbal_angle_rad,
+            gimbal_rate_rad_s: self.gimbals.gimbal_rate_rad_s,
+            bus_torque_nm: eval.bus_torque_nm.into(),
+            bus_force_n: eval.bus_force_n.into(),
+            rotor_band_torque_rms_nm: band_rms,
+            rate_jitter_rad_s: jitter,
+        };
+        for (k, o) in eval.struts.iter().take(eval.n_struts).enumerate() {
+            row.strut_length_m[k] = o.length_m;
+            row.strut_force_n[k] = o.force_n;
+        }
+        row
+    }
+
+    /// One plant step of `h` with the held commands.
+    fn step(&mut self) -> Result<(), StepError> {
+        let h = self.scn.step_s;
+        let (cluster, cmd, strut_cmd) = (&self.cluster, self.rate_cmd, self.strut_cmd);
         // The rotor phases at the RK4 stage times t, t + h/2, t + h, from one set of
         // phasors turned on; any other time (a step split at a failure onset) directly.
-        let t0 = plant.time_s();
+        let t0 = self.plant.time_s();
         let p0 = cluster.rotor_phasors(t0);
         let turn = |p: &[(f64, f64); 4], r: &[(f64, f64); 4]| {
             core::array::from_fn(|j| (p[j].0 * r[j].0 - p[j].1 * r[j].1, p[j].1 * r[j].0 + p[j].0 * r[j].1))
         };
-        let stages = [p0, turn(&p0, &half_turn), turn(&p0, &full_turn)];
-        let stepped = plant.step_coupled(h, &mut gimbals, |t, x, g| {
+        let stages = [p0, turn(&p0, &self.half_turn), turn(&p0, &self.full_turn)];
+        self.plant.step_coupled(h, &mut self.gimbals, |t, x, g| {
             let k = (t - t0) / h;
             let phasors = match k {
                 _ if k.abs() < 1e-9 => stages[0],
@@ -234,96 +369,51 @@ pub fn run_with(scn: &Scenario, out: Option<&Path>, fsw: &mut dyn FswLink, mut p
             };
             let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &x.up.omega_rad_s);
             (Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() }, cluster.rate(g, &cmd))
-        });
-        if let Err(e) = stepped {
-            error = Some(e.to_string());
-            break;
+        })
+    }
+
+    /// The summary of the run, stopped by `error` or complete.
+    fn finish(self, error: Option<String>, fsw: &dyn FswLink, started: Instant) -> Summary {
+        let scn = self.scn;
+        let figures = self.metrics.finish(reference_error_deg(scn));
+        let faults = self.faults.finish();
+        let wall = started.elapsed().as_secs_f64();
+        let sim_time = self.t_reached;
+        Summary {
+            scenario: scn.name.clone(),
+            config: scn.config_path.display().to_string(),
+            n_struts: scn.config.n_struts(),
+            strut_model: scn.strut_model.name().to_string(),
+            controller: scn.controller.name().to_string(),
+            seed: scn.seed,
+            failures: scn.failures.iter().map(|f| FailureRecord { strut: f.strut, kind: f.kind.name().to_string(), at: f.at_s }).collect(),
+            verdict: verdict(&figures, error.as_deref(), &scn.failures) + &lost_axes_note(&faults),
+            figures,
+            sim_time_s: sim_time,
+            wall_time_s: wall,
+            speed_x_real_time: sim_time / wall.max(1e-9),
+            complete: error.is_none(),
+            error,
+            faults,
+            realtime: fsw.realtime_summary(),
         }
     }
-    progress(1.0);
-    if let Some(w) = csv.as_mut() {
-        w.flush()?;
-    }
-    let figures = metrics.finish(reference_error);
-    let faults = faults.finish();
-    let wall = started.elapsed().as_secs_f64();
-    let sim_time = t_reached;
-    let summary = Summary {
-        scenario: scn.name.clone(),
-        config: scn.config_path.display().to_string(),
-        n_struts,
-        strut_model: scn.strut_model.name(),
-        controller: scn.controller.name(),
-        seed: scn.seed,
-        failures: scn.failures.iter().map(|f| FailureRecord { strut: f.strut, kind: f.kind.name(), at: f.at_s }).collect(),
-        verdict: verdict(&figures, error.as_deref(), &scn.failures) + &lost_axes_note(&faults),
-        figures,
-        sim_time_s: sim_time,
-        wall_time_s: wall,
-        speed_x_real_time: sim_time / wall.max(1e-9),
-        complete: error.is_none(),
-        error,
-        faults,
-        realtime: fsw.realtime_summary(),
-    };
-    if let Some(dir) = out {
-        let path = dir.join("summary.json");
-        let mut f = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
-        serde_json::to_writer_pretty(&mut f, &summary)?;
-        writeln!(f)?;
-        f.flush()?;
-    }
-    Ok(RunResult { summary })
+}
+
+/// The error the stability bound is relative to: the larger of the initial error and
+/// any slew angle, deg.
+fn reference_error_deg(scn: &Scenario) -> f64 {
+    scn.initial
+        .attitude_error_deg
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt()
+        .max(scn.slew.map_or(0.0, |s| Vector3::from(s.target_deg).norm()))
 }
 
 /// Loads on the up platform: CMG reaction torque plus rotor imbalance.
 fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState) -> Inputs {
     let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
     Inputs { force_up_n, torque_up_nm, ..Inputs::default() }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn format_row(
-    row: &mut String,
-    t: f64,
-    err_deg: &Vector3<f64>,
-    s: &PlantState,
-    plant: &Plant,
-    eval: &Evaluation,
-    g: &CmgState,
-    band_rms: f64,
-    jitter: f64,
-) {
-    use std::fmt::Write as _;
-    row.clear();
-    let rel_pos = s.up_position_in_bus_m() - plant.model().up_position_bus_m;
-    let rel_rot = s.up_attitude_in_bus().scaled_axis();
-    // Shortest round-trip form, with an exponent where it is shorter ("1e-19", not
-    // nineteen zeros); NaN and infinities as Rust parses them back.
-    let mut buf = ryu::Buffer::new();
-    let mut push = |x: f64| {
-        if x.is_finite() {
-            row.push_str(buf.format_finite(x));
-        } else {
-            let _ = write!(row, "{x}");
-        }
-        row.push(',');
-    };
-    push(t);
-    err_deg.iter().for_each(|x| push(*x));
-    s.bus.omega_rad_s.iter().for_each(|x| push(*x));
-    rel_pos.iter().chain(rel_rot.iter()).for_each(|x| push(*x));
-    for o in eval.struts.iter().take(eval.n_struts) {
-        push(o.length_m);
-        push(o.force_n);
-    }
-    for j in 0..vip_model::consts::NUM_CMGS {
-        push(g.gimbal_angle_rad[j]);
-        push(g.gimbal_rate_rad_s[j]);
-    }
-    eval.bus_torque_nm.iter().chain(eval.bus_force_n.iter()).for_each(|x| push(*x));
-    push(band_rms);
-    push(jitter);
-    row.pop();
-    row.push('\n');
 }

@@ -1,33 +1,47 @@
-//! `summary.json`: what a run reports, and its one-sentence verdict.
+//! `summary.json`: what a run reports, its one-sentence verdict, and the file itself,
+//! written and read back through the same [`Summary`] type.
+//!
+//! The figures that can come out non-finite (a run that diverged) are written by
+//! serde_json as `null`; `nan_if_null` reads such a `null` back as NaN, so every
+//! summary this program writes is one it can read.
 
-use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
 
+use anyhow::Context;
+use serde::{Deserialize, Deserializer, Serialize};
+
+use crate::run::fault_metrics::FaultFigures;
 use crate::run::metrics::Figures;
 
+/// Name of the summary file in a run directory.
+pub const SUMMARY_FILE: &str = "summary.json";
+
 /// One failure as the summary lists it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FailureRecord {
     /// Strut id.
     pub strut: u8,
-    /// `fractured` or `stuck`.
-    pub kind: &'static str,
+    /// `fractured` or `stuck` (`vip_model::FailureKind::name`).
+    pub kind: String,
     /// Onset, s.
     pub at: f64,
 }
 
-/// `summary.json`.
-#[derive(Debug, Clone, Serialize)]
+/// `summary.json`. The field order is the key order of the file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     /// Scenario name (file stem).
     pub scenario: String,
-    /// Configuration file.
+    /// Configuration file, as the scenario names it.
     pub config: String,
     /// Number of struts.
     pub n_struts: usize,
-    /// Strut fidelity.
-    pub strut_model: &'static str,
-    /// Controller.
-    pub controller: &'static str,
+    /// Strut fidelity (`vip_model::StrutModel::name`).
+    pub strut_model: String,
+    /// Controller (`ControllerKind::name`).
+    pub controller: String,
     /// Noise seed.
     pub seed: u64,
     /// The failures.
@@ -49,14 +63,38 @@ pub struct Summary {
     pub verdict: String,
     /// Detections, false alarms, end-stop contacts, lost axes (flattened).
     #[serde(flatten)]
-    pub faults: crate::run::fault_metrics::FaultFigures,
-    /// Real-time software-in-the-loop runs only: latency, deadline misses, jitter.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: FaultFigures,
+    /// Real-time software-in-the-loop runs only: latency, deadline misses, jitter
+    /// (`FswLink::realtime_summary`; untyped until the link's timing figures are a type).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<serde_json::Value>,
 }
 
+impl Summary {
+    /// Writes `dir/summary.json` (pretty, with a final newline).
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        let path = dir.join(SUMMARY_FILE);
+        let mut f = BufWriter::new(File::create(&path).with_context(|| format!("creating {}", path.display()))?);
+        serde_json::to_writer_pretty(&mut f, self).with_context(|| format!("writing {}", path.display()))?;
+        writeln!(f)?;
+        f.flush().with_context(|| format!("writing {}", path.display()))
+    }
+
+    /// Reads `dir/summary.json`; errors name the file (and serde's line and column).
+    pub fn read(dir: &Path) -> anyhow::Result<Self> {
+        let path = dir.join(SUMMARY_FILE);
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not a summary of this program", path.display()))
+    }
+}
+
+/// Reads an `f64` that serde_json wrote as `null` because it was not finite, as NaN.
+pub(crate) fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// What the verdict adds when the flight software reported lost axes.
-pub(crate) fn lost_axes_note(f: &crate::run::fault_metrics::FaultFigures) -> String {
+pub(crate) fn lost_axes_note(f: &FaultFigures) -> String {
     if f.lost_axes.is_empty() {
         return String::new();
     }
@@ -92,5 +130,69 @@ pub(crate) fn verdict(f: &Figures, error: Option<&str>, failures: &[vip_model::F
             "{what}: attitude NOT stabilised: error {:.3} deg max over the last 20 % of the run, or growing.",
             f.pointing_error_max_deg
         ),
+    }
+}
+
+/// A summary of a made-up run, for the tests of what reads summaries.
+#[cfg(test)]
+pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
+    use crate::run::fault_metrics::{Contacts, Detection, LostAxis};
+    Summary {
+        scenario: "s".into(),
+        config: "c.toml".into(),
+        n_struts: 6,
+        strut_model: "massless".into(),
+        controller: "baseline".into(),
+        seed: 3,
+        failures: vec![FailureRecord { strut: 2, kind: "fractured".into(), at: 20.0 }],
+        figures: Figures {
+            stable: false,
+            settling_time_s: None,
+            pointing_error_rms_deg,
+            pointing_error_max_deg: f64::INFINITY,
+            rate_jitter_rms_rad_s: 1e-6,
+            rotor_band_torque_rms_nm: 0.5,
+            max_bus_disturbance_torque_nm: 0.25,
+        },
+        sim_time_s: 12.5,
+        wall_time_s: 0.1,
+        speed_x_real_time: 125.0,
+        complete: false,
+        error: Some("diverged".into()),
+        verdict: "v".into(),
+        faults: FaultFigures {
+            detections: vec![Detection { strut: 2, kind: "fractured".into(), onset_s: 20.0, detected_s: 20.011, latency_ms: 11.0 }],
+            false_alarms: vec![],
+            end_stop_contacts: Contacts { count: 1, total_time_s: 0.002, after_detection: 0 },
+            lost_axes: vec![LostAxis { strut: 2, axis: [0.0, 0.6, 0.8] }],
+            controllable_pointing_error_rms_deg: f64::NAN,
+            controllable_pointing_error_max_deg: 0.0,
+            lost_axis_error_max_deg: 0.0,
+        },
+        realtime: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What is written is read back, non-finite figures (written as `null`) as NaN, and
+    /// written again to the same text.
+    #[test]
+    fn round_trip() {
+        let s = sample(f64::NAN);
+        let text = serde_json::to_string_pretty(&s).unwrap();
+        assert!(text.contains("\"pointing_error_rms_deg\": null") && !text.contains("realtime"), "{text}");
+        let back: Summary = serde_json::from_str(&text).unwrap();
+        assert!(back.figures.pointing_error_rms_deg.is_nan() && back.figures.pointing_error_max_deg.is_nan());
+        assert!(back.faults.controllable_pointing_error_rms_deg.is_nan());
+        assert_eq!(back.failures, s.failures);
+        assert_eq!(serde_json::to_string_pretty(&back).unwrap(), text);
+        let mut rt = sample(0.5);
+        rt.realtime = Some(serde_json::json!({ "deadline_misses": 0 }));
+        let back: Summary = serde_json::from_str(&serde_json::to_string(&rt).unwrap()).unwrap();
+        assert_eq!(back.realtime, rt.realtime);
+        assert_eq!(back.figures.pointing_error_rms_deg, 0.5);
     }
 }

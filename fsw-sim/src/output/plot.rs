@@ -1,22 +1,19 @@
-//! Plots of a run's time series, as PNG and SVG.
+//! Line plots, as PNG and SVG: the drawing every figure of the program goes through.
 //!
 //! ```text
-//!   Timeseries   timeseries.csv read into named f64 columns (errors name file, line, column)
-//!   Series       one labelled line; non-finite points become gaps
+//!   Series       one labelled line; non-finite points become gaps, long runs a min/max envelope
 //!   LinePlot     title, axis labels with units, legend, optional log x and y; .png + .svg
-//!   *_plot       the per-run figures (attitude, rate, disturbance, struts)
-//!   Overlay      the comparison figures (one series per run)
+//!   axes         padded linear ranges, whole decades on log axes, tick labels fitted to the span
 //! ```
 //!
 //! Text is drawn with the DejaVu Sans font embedded from `assets/DejaVuSans.ttf`, registered
 //! once with plotters as `sans-serif`, so the figures do not depend on system fonts.
 
-use std::fs;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -53,6 +50,8 @@ const PALETTE: [RGBColor; 10] = [
 /// Every drawing function calls this; it is public so that other plotting code in the
 /// program can rely on the same font.
 pub fn ensure_font() -> Result<()> {
+    // The outcome is kept for every later call. plotters' font error has neither
+    // `Display` nor `Debug` (nor `Error`): there is no source to keep, only the fact.
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
@@ -62,117 +61,6 @@ pub fn ensure_font() -> Result<()> {
         .clone()
         .map_err(anyhow::Error::msg)
 }
-
-// ---------------------------------------------------------------------------------------------
-// Time series
-// ---------------------------------------------------------------------------------------------
-
-/// A CSV time series held column by column.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Timeseries {
-    /// Column names, in file order.
-    pub names: Vec<String>,
-    /// One vector per column (same order as `names`), all of the same length.
-    pub columns: Vec<Vec<f64>>,
-}
-
-impl Timeseries {
-    /// Reads a CSV file (one header row, comma-separated f64 values; `NaN` and `inf` allowed).
-    ///
-    /// Errors name the file, and for a bad row its line number and column.
-    pub fn read_csv(path: &Path) -> Result<Self> {
-        let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        Self::parse_csv(&text, &path.display().to_string())
-    }
-
-    /// Parses CSV text; `origin` (usually the file name) starts every error message.
-    ///
-    /// Blank lines are skipped; a row with fewer or more fields than the header, or a field
-    /// that is not a number, is an error naming `origin`, the 1-based line number and the column.
-    pub fn parse_csv(text: &str, origin: &str) -> Result<Self> {
-        let mut lines = text.lines().enumerate();
-        let (_, header) = lines.next().ok_or_else(|| anyhow!("{origin}: the file is empty (expected a header row)"))?;
-        let header = header.strip_prefix('\u{feff}').unwrap_or(header);
-        if header.trim().is_empty() {
-            bail!("{origin}: line 1: the header row is empty");
-        }
-        let mut names: Vec<String> = Vec::new();
-        for (k, field) in header.split(',').enumerate() {
-            let name = field.trim();
-            if name.is_empty() {
-                bail!("{origin}: line 1, column {}: empty column name in the header", k + 1);
-            }
-            if names.iter().any(|n| n == name) {
-                bail!("{origin}: line 1, column {}: duplicate column name `{name}`", k + 1);
-            }
-            names.push(name.to_string());
-        }
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-        for (index, line) in lines {
-            let line_no = index + 1;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() < names.len() {
-                bail!(
-                    "{origin}: line {line_no}: the row has {} values but the header has {} columns \
-                     (first missing: column {} `{}`)",
-                    fields.len(),
-                    names.len(),
-                    fields.len() + 1,
-                    names[fields.len()]
-                );
-            }
-            if fields.len() > names.len() {
-                bail!("{origin}: line {line_no}: the row has {} values but the header has only {} columns", fields.len(), names.len());
-            }
-            for (k, (field, column)) in fields.iter().zip(columns.iter_mut()).enumerate() {
-                let field = field.trim();
-                let value: f64 = field.parse().map_err(|_| {
-                    anyhow!("{origin}: line {line_no}, column {} `{}`: cannot parse {field:?} as a number", k + 1, names[k])
-                })?;
-                column.push(value);
-            }
-        }
-        Ok(Self { names, columns })
-    }
-
-    /// The column called `name`, if there is one.
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice())
-    }
-
-    /// The column called `name`, or an error naming it.
-    pub fn require(&self, name: &str) -> Result<&[f64]> {
-        self.column(name).ok_or_else(|| anyhow!("the time series has no column `{name}`"))
-    }
-
-    /// Number of data rows.
-    pub fn rows(&self) -> usize {
-        self.columns.first().map_or(0, Vec::len)
-    }
-
-    /// The `time_s` column.
-    pub fn time(&self) -> Result<&[f64]> {
-        self.require("time_s")
-    }
-
-    /// Number of struts: the largest `n` such that `strut1_force_n` .. `strut{n}_force_n` all exist.
-    pub fn strut_count(&self) -> usize {
-        (1..).take_while(|i| self.column(&format!("strut{i}_force_n")).is_some()).count()
-    }
-
-    /// Row-wise Euclidean norm of the named columns (NaN where any component is NaN).
-    pub fn norm(&self, names: &[&str]) -> Result<Vec<f64>> {
-        let cols = names.iter().map(|n| self.require(n)).collect::<Result<Vec<_>>>()?;
-        Ok((0..self.rows()).map(|r| cols.iter().map(|c| c[r] * c[r]).sum::<f64>().sqrt()).collect())
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Line plots
-// ---------------------------------------------------------------------------------------------
 
 /// One labelled line of a plot.
 #[derive(Debug, Clone, PartialEq)]
@@ -481,7 +369,7 @@ impl LinePlot {
 }
 
 fn draw_error<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
-    anyhow!("plotting failed: {e}")
+    anyhow::Error::new(e).context("plotting failed")
 }
 
 /// Min..max of the values with 5 % padding; a constant series gets a band around its value.
@@ -561,136 +449,9 @@ fn trim_exponent(s: &str) -> String {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// The figures
-// ---------------------------------------------------------------------------------------------
-
-fn xyz_plot(ts: &Timeseries, title: String, y_label: &str, prefix: &str, unit: &str, axis_names: [&str; 3]) -> Result<LinePlot> {
-    let t = ts.time()?;
-    let mut plot = LinePlot::new(title, "time [s]", y_label);
-    for (axis, name) in ["x", "y", "z"].iter().zip(axis_names) {
-        plot.series.push(Series::new(name, t, ts.require(&format!("{prefix}_{axis}_{unit}"))?));
-    }
-    Ok(plot)
-}
-
-/// Attitude error about the three body axes (deg) against time.
-pub fn attitude_plot(ts: &Timeseries, run_label: &str) -> Result<LinePlot> {
-    xyz_plot(ts, format!("Attitude error: {run_label}"), "attitude error [deg]", "att_err", "deg", ["x", "y", "z"])
-}
-
-/// Bus body rates about the three body axes (rad/s) against time.
-pub fn rate_plot(ts: &Timeseries, run_label: &str) -> Result<LinePlot> {
-    xyz_plot(ts, format!("Bus body rate: {run_label}"), "body rate [rad/s]", "rate", "rad_s", ["ωx", "ωy", "ωz"])
-}
-
-/// Disturbance torque on the bus (log y): the norm of the strut wrench's torque and the
-/// RMS of its 80-120 Hz (rotor) band.
-pub fn disturbance_plot(ts: &Timeseries, run_label: &str) -> Result<LinePlot> {
-    let t = ts.time()?;
-    let torque = ts.norm(&["bus_torque_x_nm", "bus_torque_y_nm", "bus_torque_z_nm"])?;
-    Ok(LinePlot::new(format!("Disturbance torque on the bus: {run_label}"), "time [s]", "torque [N·m]")
-        .with_log_y(true)
-        .with_series(Series::new("|bus torque| from the struts", t, &torque))
-        .with_series(Series::new("80-120 Hz band RMS", t, ts.require("rotor_band_torque_rms_nm")?)))
-}
-
-/// Axial force of every strut (N) against time.
-pub fn struts_plot(ts: &Timeseries, run_label: &str) -> Result<LinePlot> {
-    let t = ts.time()?;
-    let n = ts.strut_count();
-    if n == 0 {
-        bail!("the time series has no strut force columns (`strut1_force_n`, ...)");
-    }
-    let mut plot = LinePlot::new(format!("Strut forces: {run_label}"), "time [s]", "axial force [N]");
-    for i in 1..=n {
-        plot.series.push(Series::new(format!("strut {i}"), t, ts.require(&format!("strut{i}_force_n"))?));
-    }
-    Ok(plot)
-}
-
-/// A quantity overlaid across runs in the comparison figures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Overlay {
-    /// Norm of the attitude error rotation vector (deg), log y.
-    ErrorNorm,
-    /// Norm of the bus body rate (rad/s), log y.
-    RateNorm,
-    /// Norm of the >1 Hz high-passed bus rate (rad/s), log y.
-    RateJitter,
-    /// RMS of the 80-120 Hz band of the bus torque norm (N·m), log y.
-    RotorBandTorque,
-}
-
-impl Overlay {
-    /// Every overlay, in the order the comparison shows them.
-    pub const ALL: [Overlay; 4] = [Overlay::ErrorNorm, Overlay::RateNorm, Overlay::RateJitter, Overlay::RotorBandTorque];
-
-    /// File stem of the figure (`compare_error_norm`, ...).
-    pub const fn stem(self) -> &'static str {
-        match self {
-            Overlay::ErrorNorm => "compare_error_norm",
-            Overlay::RateNorm => "compare_rate_norm",
-            Overlay::RateJitter => "compare_rate_jitter",
-            Overlay::RotorBandTorque => "compare_rotor_band",
-        }
-    }
-
-    /// Figure title.
-    pub fn title(self) -> &'static str {
-        match self {
-            Overlay::ErrorNorm => "Attitude error norm",
-            Overlay::RateNorm => "Bus body rate norm",
-            Overlay::RateJitter => "Bus rate jitter (> 1 Hz)",
-            Overlay::RotorBandTorque => "Rotor-band (80-120 Hz) bus torque RMS",
-        }
-    }
-
-    /// Y-axis label with its unit.
-    pub fn y_label(self) -> &'static str {
-        match self {
-            Overlay::ErrorNorm => "|attitude error| [deg]",
-            Overlay::RateNorm => "|body rate| [rad/s]",
-            Overlay::RateJitter => "rate jitter [rad/s]",
-            Overlay::RotorBandTorque => "torque RMS [N·m]",
-        }
-    }
-
-    /// The quantity of one run, row by row.
-    pub fn values(self, ts: &Timeseries) -> Result<Vec<f64>> {
-        match self {
-            Overlay::ErrorNorm => ts.norm(&["att_err_x_deg", "att_err_y_deg", "att_err_z_deg"]),
-            Overlay::RateNorm => ts.norm(&["rate_x_rad_s", "rate_y_rad_s", "rate_z_rad_s"]),
-            Overlay::RateJitter => Ok(ts.require("rate_jitter_rad_s")?.to_vec()),
-            Overlay::RotorBandTorque => Ok(ts.require("rotor_band_torque_rms_nm")?.to_vec()),
-        }
-    }
-
-    /// The overlay figure: one series per `(label, run)`.
-    pub fn plot(self, runs: &[(&str, &Timeseries)]) -> Result<LinePlot> {
-        let mut plot = LinePlot::new(self.title(), "time [s]", self.y_label()).with_log_y(true);
-        for (label, ts) in runs {
-            let values = self.values(ts).with_context(|| format!("run {label:?}"))?;
-            plot.series.push(Series::new(*label, ts.time().with_context(|| format!("run {label:?}"))?, &values));
-        }
-        Ok(plot)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn parse_reports_line_and_column() {
-        let err = Timeseries::parse_csv("a,b\n1,2\n3,x\n", "f.csv").unwrap_err().to_string();
-        assert!(err.contains("f.csv: line 3, column 2 `b`"), "{err}");
-        let err = Timeseries::parse_csv("a,b\n1,2\n\n3\n", "f.csv").unwrap_err().to_string();
-        assert!(err.contains("line 4") && err.contains("`b`"), "{err}");
-        let ts = Timeseries::parse_csv("a, b\r\n1,NaN\r\n2,inf\r\n", "f.csv").unwrap();
-        assert_eq!(ts.rows(), 2);
-        assert!(ts.column("b").unwrap()[0].is_nan());
-    }
 
     #[test]
     fn ranges_and_ticks() {

@@ -1,0 +1,43 @@
+//! A run directory: a scenario run into it (`timeseries.csv` through the
+//! [`TimeseriesWriter`], then `summary.json`), and the check that one holds both files
+//! before a report or a comparison reads them.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+
+use crate::input::scenario::Scenario;
+use crate::link::{FswLink, InProcess};
+use crate::output::timeseries::{TIMESERIES_FILE, TimeseriesWriter};
+use crate::run::summary::SUMMARY_FILE;
+use crate::run::{self, RunResult};
+
+/// Runs `scn` in one process into `dir` (created if needed): [`run_with`] with the
+/// in-process flight software.
+pub fn run(scn: &Scenario, dir: &Path, progress: impl FnMut(f64)) -> Result<RunResult> {
+    run_with(scn, dir, &mut InProcess::new(scn)?, progress)
+}
+
+/// Runs `scn` with the flight software behind `fsw`, writing `dir/timeseries.csv` as it
+/// goes and `dir/summary.json` at the end. A run that stopped early still writes both,
+/// the summary marked `"complete": false`; the caller adds plots and the report.
+pub fn run_with(scn: &Scenario, dir: &Path, fsw: &mut dyn FswLink, progress: impl FnMut(f64)) -> Result<RunResult> {
+    let mut rows = TimeseriesWriter::new(dir);
+    let result = run::run_with(scn, Some(&mut rows), fsw, progress)?;
+    result.summary.write(dir)?;
+    Ok(result)
+}
+
+/// Checks that `dir` is a directory holding `timeseries.csv` and `summary.json`.
+pub fn check(dir: &Path) -> Result<()> {
+    if !dir.is_dir() {
+        bail!("run directory {} does not exist (or is not a directory)", dir.display());
+    }
+    for file in [TIMESERIES_FILE, SUMMARY_FILE] {
+        let path = dir.join(file);
+        if !path.is_file() {
+            bail!("run directory {} has no {file} (expected {})", dir.display(), path.display());
+        }
+    }
+    Ok(())
+}
