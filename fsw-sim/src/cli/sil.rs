@@ -26,7 +26,7 @@ pub fn sil(scenario: &Path, out: Option<&Path>, opts: &SilOptions) -> anyhow::Re
         .with_context(|| format!("writing {}", dir.join("sil.json").display()))?;
     let mode = if opts.realtime { "real time" } else { "lockstep" };
     eprintln!("sil: {} ({mode}), flight software in {}", scn.name, link.peer_description());
-    let result = crate::run::run_with(&prepared, Some(&dir), &mut link, |_| {});
+    let result = crate::output::run_dir::run_with(&prepared, &dir, &mut link, |_| {});
     let result = match result {
         Ok(r) => r,
         Err(e) => {

@@ -20,7 +20,7 @@ use crate::analysis::modes::ModalResult;
 use crate::analysis::options::BusMode;
 use crate::analysis::study::{Curve, LoopFigure, PathFigure, Study};
 use crate::input::failures::FailureSpec;
-use crate::output::plots::{LinePlot, Series};
+use crate::output::plot::{LinePlot, Series};
 
 /// One labelled curve of a Bode diagram.
 #[derive(Debug, Clone)]
