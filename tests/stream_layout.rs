@@ -95,7 +95,12 @@ fn a_recorded_stream_is_the_shared_types_byte_for_byte() {
     const TICKS: u64 = 1100;
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let out = std::env::temp_dir().join(format!("vip-stream-layout-{}.bin", std::process::id()));
-    fsw_sim::cli::firmware::record(&root.join("firmware/streams/fractured-strut-1.toml"), Some(TICKS), &out).expect("records");
+    fsw_sim::cli::firmware::record(&fsw_sim::cli::firmware::RecordArgs {
+        scenario: root.join("firmware/streams/fractured-strut-1.toml"),
+        ticks: Some(TICKS),
+        out: out.clone(),
+    })
+    .expect("records");
     let bytes = std::fs::read(&out).expect("reads the stream");
     let _ = std::fs::remove_file(&out);
 

@@ -12,7 +12,7 @@ use crate::link::bench::{self, PeerOptions, Transport, WireLink};
 
 /// Arguments of `fsw-sim sil-bench`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct BenchArgs {
+pub struct SilBenchArgs {
     /// Scenario of the lockstep runs with the plant stepping.
     #[arg(default_value = "scenarios/nominal.toml")]
     pub scenario: PathBuf,
@@ -56,7 +56,7 @@ struct Strategy {
 }
 
 /// `fsw-sim sil-bench` (or its peer).
-pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
+pub fn bench_command(a: &SilBenchArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.peer {
         return bench::peer(&PeerOptions {
             transport: Transport::from_arg(p)?,
@@ -93,7 +93,7 @@ pub fn bench_command(a: &BenchArgs) -> anyhow::Result<()> {
 
 /// The scenario in one process, then over each transport with the peer hosting the
 /// flight software.
-fn lockstep(a: &BenchArgs, scn: &crate::run::Prepared, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
+fn lockstep(a: &SilBenchArgs, scn: &crate::run::Prepared, n_ticks: u64, strategies: &[Strategy]) -> anyhow::Result<()> {
     let started = Instant::now();
     crate::run::run(scn, None, |_| {})?;
     let single = n_ticks as f64 / started.elapsed().as_secs_f64();
@@ -118,7 +118,7 @@ fn lockstep(a: &BenchArgs, scn: &crate::run::Prepared, n_ticks: u64, strategies:
     Ok(())
 }
 
-fn ping_pongs(a: &BenchArgs, strategies: &[Strategy]) -> anyhow::Result<()> {
+fn ping_pongs(a: &SilBenchArgs, strategies: &[Strategy]) -> anyhow::Result<()> {
     println!("\nlockstep ping-pong, no plant ({} round trips after 1000 warm-up):\n", a.round_trips);
     println!("| transport | wait | round trips/s | median [us] | p99 [us] | max [us] |");
     println!("|---|---|---|---|---|---|");
@@ -133,7 +133,7 @@ fn ping_pongs(a: &BenchArgs, strategies: &[Strategy]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn realtimes(a: &BenchArgs, period: Duration, strategies: &[Strategy]) -> anyhow::Result<()> {
+fn realtimes(a: &SilBenchArgs, period: Duration, strategies: &[Strategy]) -> anyhow::Result<()> {
     let deadline = Duration::from_micros(a.deadline_us);
     println!(
         "\nreal time, paced at {} us ({} ticks after 200 warm-up, deadline {} us):\n",
