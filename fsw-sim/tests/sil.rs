@@ -11,7 +11,7 @@
 //!   marked incomplete;
 //! - a real-time run reports its timing (figures reported, never asserted).
 //!
-//! The processes are `fsw-sim-cli`, this package's build of the `fsw-sim` command line.
+//! The processes are this package's `fsw-sim` binary (`CARGO_BIN_EXE_fsw-sim`).
 //! Timeouts are generous (a 2-core machine running other tests); the only timing bound
 //! checked is the one the link promises for a killed node.
 
@@ -23,10 +23,14 @@ use std::time::{Duration, Instant};
 use fsw_sim::run::summary::Summary;
 use nalgebra::UnitQuaternion;
 use vip_fsw::{ActuatorCommand, Mode, SensorFrame};
-use vip_tests::workspace_root;
+
+/// The workspace root (scenarios and configurations are named relative to it).
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
 
 fn cli() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fsw-sim-cli"));
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fsw-sim"));
     c.current_dir(workspace_root()).stdin(Stdio::null());
     c
 }

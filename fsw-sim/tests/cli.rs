@@ -1,0 +1,92 @@
+//! The `fsw-sim` binary as a user meets it: a short run of a scenario writes its outputs
+//! and prints its verdict; bad input is refused with a non-zero exit and a message that
+//! names the file or argument, the value and the reason, and nothing is written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+fn fsw_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fsw-sim"))
+        .args(args)
+        .current_dir(workspace_root())
+        .stdin(Stdio::null())
+        .output()
+        .expect("starts fsw-sim")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vip-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("creates a temporary directory");
+    d
+}
+
+/// The error text of a command that must fail.
+fn refused(args: &[&str]) -> String {
+    let o = fsw_sim(args);
+    assert!(!o.status.success(), "`fsw-sim {}` succeeded", args.join(" "));
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_short_run_writes_its_outputs_and_verdict() {
+    let d = temp("run");
+    let scenario = d.join("short.toml");
+    let config = workspace_root().join("config/vip-reference.toml");
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/nominal.toml")).expect("reads the nominal scenario");
+    let text: String = text
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("config") => format!("config = {:?}", config.display().to_string()),
+            Some("duration") => "duration = 2.0".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&scenario, text).expect("writes the scenario");
+    let out = d.join("out");
+    let o = fsw_sim(&["run", scenario.to_str().unwrap_or_default(), "--out", out.to_str().unwrap_or_default()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("nominal platform:") && stdout.contains("outputs in"), "{stdout}");
+    for f in ["timeseries.csv", "summary.json", "report.md", "attitude.png", "struts.svg"] {
+        assert!(out.join(f).is_file(), "{f} missing from {}", out.display());
+    }
+    let summary = fsw_sim::run::summary::Summary::read(&out).expect("reads its own summary");
+    assert!(summary.complete && summary.sim_time_s == 2.0, "{summary:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_arguments_name_what_is_wrong() {
+    let e = refused(&["modes", "config/vip-reference.toml", "--strut-model", "rigid"]);
+    assert!(e.contains("'rigid'") && e.contains("massless, two-piece"), "{e}");
+    let e = refused(&["modes", "config/vip-reference.toml", "--fail", "fractured:9"]);
+    assert!(e.contains("--fail fractured:9: strut 9 does not exist; the platform has struts 1 to 6"), "{e}");
+    let e = refused(&["margins", "config/vip-reference.toml", "--fail", "melted:1"]);
+    assert!(e.contains("unknown failure kind `melted`"), "{e}");
+    let e = refused(&["bode", "config/vip-reference.toml", "--input", "torque-w", "--output", "bus-torque-x"]);
+    assert!(e.contains("torque-w"), "{e}");
+    let e = refused(&["bode", "config/vip-reference.toml", "--input", "torque-x", "--output", "bus-torque-x", "--from", "10", "--to", "1"]);
+    assert!(e.contains("--from 10 --to 1: need 0 < from < to (Hz)"), "{e}");
+}
+
+#[test]
+fn bad_files_are_refused_with_the_file_and_nothing_is_written() {
+    let d = temp("files");
+    let out = d.join("out");
+    let e = refused(&["run", "scenarios/no-such-scenario.toml", "--out", out.to_str().unwrap_or_default()]);
+    assert!(e.contains("scenarios/no-such-scenario.toml"), "{e}");
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "config = \"../config/vip-reference.toml\"\nduration = -1.0\n").expect("writes");
+    let e = refused(&["run", bad.to_str().unwrap_or_default(), "--out", out.to_str().unwrap_or_default()]);
+    assert!(e.contains("bad.toml") && e.contains("missing"), "{e}");
+    let e = refused(&["modes", "config/no-such-config.toml"]);
+    assert!(e.contains("config/no-such-config.toml: cannot read the configuration file"), "{e}");
+    assert!(!out.exists(), "a refused run wrote {}", out.display());
+    let _ = std::fs::remove_dir_all(&d);
+}
