@@ -12,7 +12,7 @@ use vip_model::StrutModel;
 pub struct RunArgs {
     /// Scenario file (e.g. scenarios/nominal.toml).
     pub scenario: PathBuf,
-    /// Output directory (default: out/<scenario name>).
+    /// Output directory (default: out/NAME, NAME the scenario file stem).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

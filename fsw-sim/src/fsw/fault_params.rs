@@ -13,6 +13,7 @@
 //! times the attitude loop's bandwidth (the two loops do not fight) and nine times below
 //! the first platform mode and the 100 Hz hold (the hold's delay costs 1 deg of phase).
 
+use anyhow::Context;
 use nalgebra::{RealField, Vector3};
 use vip_fsw::consts::MAX_STRUTS;
 use vip_fsw::{FaultAwareParams, FractureGains, ReconfigTable};
@@ -67,7 +68,7 @@ pub fn reconfig_table<T: RealField + Copy>(cfg: &VipConfig) -> anyhow::Result<Re
             };
         }
     }
-    t.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    t.validate().context("the reconfiguration table")?;
     Ok(t)
 }
 

@@ -24,7 +24,7 @@ use vip_model::dynamics::Evaluation;
 use vip_msgs::TelemetryMsg;
 
 use crate::analysis::mechanism::Mechanism;
-use crate::run::metrics::WINDOW_FRACTION;
+use crate::run::metrics::{Rms, WINDOW_FRACTION};
 use crate::run::summary::nan_if_null;
 
 /// One detection.
@@ -109,8 +109,8 @@ pub struct FaultTracker {
     in_contact: bool,
     last_detection_s: Option<f64>,
     lost: Vec<LostAxis>,
-    sum_sq: f64,
-    n: u64,
+    /// The controllable pointing error over the window, deg.
+    controllable: Rms,
     max: f64,
     lost_max: f64,
 }
@@ -130,8 +130,7 @@ impl FaultTracker {
             in_contact: false,
             last_detection_s: None,
             lost: Vec::new(),
-            sum_sq: 0.0,
-            n: 0,
+            controllable: Rms::default(),
             max: 0.0,
             lost_max: 0.0,
         }
@@ -191,8 +190,7 @@ impl FaultTracker {
         }
         if t_s >= (1.0 - WINDOW_FRACTION) * self.duration_s {
             let n = e.norm();
-            self.sum_sq += n * n;
-            self.n += 1;
+            self.controllable.push(n);
             self.max = self.max.max(n);
         }
     }
@@ -204,7 +202,7 @@ impl FaultTracker {
             false_alarms: self.false_alarms,
             end_stop_contacts: self.contacts,
             lost_axes: self.lost,
-            controllable_pointing_error_rms_deg: if self.n > 0 { (self.sum_sq / self.n as f64).sqrt() } else { 0.0 },
+            controllable_pointing_error_rms_deg: self.controllable.value(),
             controllable_pointing_error_max_deg: self.max,
             lost_axis_error_max_deg: self.lost_max,
         }
