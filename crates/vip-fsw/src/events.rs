@@ -5,7 +5,7 @@
 //! happened at, a [`Severity`], an [`EventCode`], the strut it concerns (its 1-based id,
 //! [`NO_STRUT`] when none) and two numbers whose meaning the code fixes (table on
 //! [`EventCode`]). Nothing here formats text: the onboard build sends the numbers, the
-//! host decodes them (`fsw_sim::fdi_params::EventText`).
+//! host decodes them (`fsw_sim::fsw::fdi_params::EventText`).
 //!
 //! **Full log.** [`EventLog::push`] on a full log overwrites the oldest event, returns
 //! it to the caller and counts it in [`EventLog::overwritten`]. Why overwrite rather than
