@@ -113,8 +113,10 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             controllable_pointing_error_rms_deg: rms,
             controllable_pointing_error_max_deg: 5.0,
             lost_axis_error_max_deg: 0.0,
+            lost_axis_error_end_deg: 0.0,
         },
         realtime: None,
+        environment: None,
     }
 }
 

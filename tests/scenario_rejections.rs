@@ -500,3 +500,80 @@ fn scenario_file_that_cannot_be_read() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------
+// [environment]
+// ---------------------------------------------------------------------------
+
+/// The nominal scenario with an `[environment]` table of `body` appended, and the line
+/// of the table's first key.
+fn with_environment(body: &str) -> (String, usize) {
+    let text = nominal();
+    let line = text.lines().count() + 3;
+    (format!("{text}\n[environment]\n{body}"), line)
+}
+
+#[test]
+fn environment_is_read() {
+    let (text, _) = with_environment(
+        "orbit_altitude_km = 500.0\norbit_phase_deg = 90.0\nexternal_torque_nm = [1e-5, 0.0, 0.0]\n\
+         periodic_torque_nm = [0.0, 2e-5, 0.0]\nperiodic_torque_period_s = 600.0\nperiodic_torque_phase_deg = 180.0\n",
+    );
+    let s = load_scenario(&write_scenario("environment_full", &text)).unwrap_or_else(|e| panic!("{e}"));
+    let e = s.environment.unwrap_or_else(|| panic!("no environment"));
+    assert_eq!(e.orbit_altitude_km, Some(500.0));
+    let orbit = e.model.orbit.unwrap_or_else(|| panic!("no orbit"));
+    // Kepler: 2 pi sqrt(a^3 / mu), a = 6878.137 km.
+    assert!((orbit.period_s() - 5676.978).abs() < 1e-3, "{}", orbit.period_s());
+    assert!((orbit.phase_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    assert_eq!(e.model.torque_bus_nm, nalgebra::Vector3::new(1e-5, 0.0, 0.0));
+    let p = e.model.periodic_torque_bus.unwrap_or_else(|| panic!("no periodic torque"));
+    assert_eq!((p.period_s, p.amplitude_nm.y), (600.0, 2e-5));
+    assert!((p.phase_rad - std::f64::consts::PI).abs() < 1e-15);
+
+    let (text, _) = with_environment("orbit_rate_rad_s = 0.0011\n");
+    let s = load_scenario(&write_scenario("environment_rate", &text)).unwrap_or_else(|e| panic!("{e}"));
+    let e = s.environment.unwrap_or_else(|| panic!("no environment"));
+    assert_eq!((e.orbit_altitude_km, e.model.orbit.map(|o| (o.rate_rad_s, o.phase_rad))), (None, Some((0.0011, 0.0))));
+    assert!(e.model.periodic_torque_bus.is_none() && e.model.torque_bus_nm == nalgebra::Vector3::zeros());
+
+    // Absent: no environment (every shipped scenario but the orbit one).
+    assert!(load_scenario(&scenario_path("nominal.toml")).unwrap_or_else(|e| panic!("{e}")).environment.is_none());
+    let orbit = load_scenario(&scenario_path("fractured-strut-1-orbit-fault-aware.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(orbit.environment.is_some_and(|e| e.model.orbit.is_some()));
+}
+
+#[test]
+fn environment_rejections() {
+    let cases: [(&str, &str, &[&str]); 9] = [
+        ("env_both_orbits", "orbit_altitude_km = 500.0\norbit_rate_rad_s = 0.001\n", &["environment.orbit_rate_rad_s = 0.001", "not both"]),
+        ("env_altitude_zero", "orbit_altitude_km = 0.0\n", &["environment.orbit_altitude_km = 0.0", "must be positive (km)"]),
+        ("env_rate_negative", "orbit_rate_rad_s = -0.001\n", &["environment.orbit_rate_rad_s = -0.001", "must be positive (rad/s)"]),
+        ("env_phase_alone", "orbit_phase_deg = 10.0\n", &["environment.orbit_phase_deg = 10.0", "needs an orbit"]),
+        ("env_altitude_nan", "orbit_altitude_km = nan\n", &["environment.orbit_altitude_km = nan", "finite"]),
+        ("env_torque_inf", "external_torque_nm = [0.0, inf, 0.0]\n", &["environment.external_torque_nm[1] = inf", "finite"]),
+        ("env_periodic_no_period", "periodic_torque_nm = [1e-5, 0.0, 0.0]\n", &["environment.periodic_torque_nm", "needs its period"]),
+        ("env_period_no_amplitude", "periodic_torque_period_s = 100.0\n", &["environment.periodic_torque_period_s = 100.0", "amplitude"]),
+        (
+            "env_period_zero",
+            "periodic_torque_nm = [1e-5, 0.0, 0.0]\nperiodic_torque_period_s = 0.0\n",
+            &["environment.periodic_torque_period_s = 0.0", "must be positive (s)"],
+        ),
+    ];
+    for (name, body, parts) in cases {
+        let (text, line) = with_environment(body);
+        let m = message(name, &text, parts);
+        // The refused key's own line in the table.
+        let key = parts[0].trim_start_matches("environment.").split([' ', '[']).next().unwrap_or("");
+        let at = line + body.lines().position(|l| l.starts_with(key)).unwrap_or(0);
+        assert!(m.contains(&format!("line {at}, column")), "{m}");
+    }
+    // The line and column of the refused key.
+    let (text, line) = with_environment("orbit_altitude_km = -5.0\n");
+    message("env_altitude_line", &text, &[&format!("line {line}, column 21"), "environment.orbit_altitude_km = -5.0"]);
+    // Unknown keys are refused, as everywhere.
+    let (text, _) = with_environment("orbit_altitude = 500.0\n");
+    message("env_unknown_key", &text, &["orbit_altitude"]);
+    let (text, _) = with_environment("periodic_torque_phase_deg = 5.0\n");
+    message("env_phase_without_torque", &text, &["environment.periodic_torque_phase_deg = 5.0", "needs a periodic torque"]);
+}

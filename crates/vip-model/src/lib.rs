@@ -27,6 +27,7 @@ pub mod config;
 pub mod constraint;
 pub mod consts;
 pub mod dynamics;
+pub mod environment;
 pub mod failure;
 pub mod integrator;
 pub mod kinematics;
@@ -41,6 +42,7 @@ pub mod strut;
 
 pub use config::VipConfig;
 pub use dynamics::{Evaluation, Inputs, PlantModel, StrutOutput};
+pub use environment::Environment;
 pub use failure::{Failure, FailureKind, StrutStatus};
 pub use plant::{Plant, StepError};
 pub use state::PlantState;

@@ -93,6 +93,11 @@ pub struct FaultFigures {
     /// Largest error about a lost axis over the run, deg.
     #[serde(deserialize_with = "nan_if_null")]
     pub lost_axis_error_max_deg: f64,
+    /// The error about the lost axis at the last tick, signed along the axis listed
+    /// (several lost axes: the largest in size), deg: with `lost_axis_error_max_deg`,
+    /// the lost axis's drift over the run. 0 without a lost axis.
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub lost_axis_error_end_deg: f64,
 }
 
 /// The tracker.
@@ -113,6 +118,7 @@ pub struct FaultTracker {
     controllable: Rms,
     max: f64,
     lost_max: f64,
+    lost_end: f64,
 }
 
 impl FaultTracker {
@@ -133,6 +139,7 @@ impl FaultTracker {
             controllable: Rms::default(),
             max: 0.0,
             lost_max: 0.0,
+            lost_end: 0.0,
         }
     }
 
@@ -183,11 +190,17 @@ impl FaultTracker {
         }
         self.in_contact = contact;
         let mut e = *err_deg;
+        let mut end: f64 = 0.0;
         for l in &self.lost {
             let a = Vector3::from(l.axis);
-            self.lost_max = self.lost_max.max(a.dot(err_deg).abs());
+            let about = a.dot(err_deg);
+            self.lost_max = self.lost_max.max(about.abs());
+            if about.abs() > end.abs() {
+                end = about;
+            }
             e -= a * a.dot(&e);
         }
+        self.lost_end = end;
         if t_s >= (1.0 - WINDOW_FRACTION) * self.duration_s {
             let n = e.norm();
             self.controllable.push(n);
@@ -205,6 +218,7 @@ impl FaultTracker {
             controllable_pointing_error_rms_deg: self.controllable.value(),
             controllable_pointing_error_max_deg: self.max,
             lost_axis_error_max_deg: self.lost_max,
+            lost_axis_error_end_deg: self.lost_end,
         }
     }
 }

@@ -13,7 +13,8 @@
 //! ```
 //!
 //! Timing: the plant advances by the scenario's step `h` (RK4, the CMG gimbals in the
-//! same stages, the rotor imbalance evaluated at every stage time). Every
+//! same stages, the rotor imbalance and the scenario's environment, `vip_model::environment`,
+//! evaluated at every stage's time and state). Every
 //! `k = 1 / (fdi_rate h)` plant steps is a base tick of the flight software: the
 //! sensors sample the plant, the flight software steps once and its gimbal-rate
 //! command is held until the next tick (zero-order hold). The figures of merit are
@@ -39,6 +40,7 @@ use vip_fsw::SensorFrame;
 use vip_model::cmg::{CmgCluster, CmgState};
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_model::dynamics::Evaluation;
+use vip_model::environment::{Bodies, Environment};
 use vip_model::sensors::{Measurements, SensorSuite};
 use vip_model::{Inputs, Plant, PlantState, StepError};
 
@@ -214,6 +216,8 @@ struct Loop<'a> {
     full_turn: [(f64, f64); NUM_CMGS],
     /// Nominal time of the last step begun, s.
     t_reached: f64,
+    /// The scenario's environment and the bodies it acts on, if it has one.
+    env: Option<(Environment, Bodies)>,
 }
 
 impl<'a> Loop<'a> {
@@ -233,7 +237,6 @@ impl<'a> Loop<'a> {
         let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
         Ok(Self {
             scn,
-            plant,
             cluster,
             gimbals: CmgState::default(),
             sensors,
@@ -251,6 +254,8 @@ impl<'a> Loop<'a> {
             half_turn,
             full_turn,
             t_reached: 0.0,
+            env: environment(scn, &plant),
+            plant,
         })
     }
 
@@ -302,6 +307,9 @@ impl<'a> Loop<'a> {
         }
         let mut inputs = cmg_loads(&self.cluster, t, self.plant.state(), &self.gimbals);
         inputs.strut_actuator_n = self.strut_cmd;
+        if let Some((env, bodies)) = &self.env {
+            env.add_to(bodies, t, self.plant.state(), &mut inputs);
+        }
         let eval = match self.plant.evaluate(&inputs) {
             Ok(e) => e,
             Err(e) => return Ok(ControlFlow::Break(e.to_string())),
@@ -360,7 +368,7 @@ impl<'a> Loop<'a> {
     /// One plant step of `h` with the held commands.
     fn step(&mut self) -> Result<(), StepError> {
         let h = self.scn.step_s;
-        let (cluster, cmd, strut_cmd) = (&self.cluster, self.rate_cmd, self.strut_cmd);
+        let (cluster, cmd, strut_cmd, env) = (&self.cluster, self.rate_cmd, self.strut_cmd, &self.env);
         // The rotor phases at the RK4 stage times t, t + h/2, t + h, from one set of
         // phasors turned on; any other time (a step split at a failure onset) directly.
         let t0 = self.plant.time_s();
@@ -378,7 +386,12 @@ impl<'a> Loop<'a> {
                 _ => cluster.rotor_phasors(t),
             };
             let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &x.up.omega_rad_s);
-            (Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() }, cluster.rate(g, &cmd))
+            let mut inputs = Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() };
+            // The environment's loads from this stage's state and time.
+            if let Some((env, bodies)) = env {
+                env.add_to(bodies, t, x, &mut inputs);
+            }
+            (inputs, cluster.rate(g, &cmd))
         })
     }
 
@@ -406,6 +419,7 @@ impl<'a> Loop<'a> {
             error,
             faults,
             realtime: fsw.realtime_summary(),
+            environment: scn.environment.as_ref().map(summary::EnvironmentRecord::of),
         }
     }
 }
@@ -420,6 +434,11 @@ fn reference_error_deg(scn: &Scenario) -> f64 {
         .sum::<f64>()
         .sqrt()
         .max(scn.slew.map_or(0.0, |s| Vector3::from(s.target_deg).norm()))
+}
+
+/// The scenario's environment, if it applies any load, with the plant's bodies.
+fn environment(scn: &Scenario, plant: &Plant) -> Option<(Environment, Bodies)> {
+    scn.environment.map(|e| e.model).filter(Environment::is_active).map(|e| (e, Bodies::of(plant.model())))
 }
 
 /// Loads on the up platform: CMG reaction torque plus rotor imbalance.

@@ -68,6 +68,48 @@ pub struct Summary {
     /// (`FswLink::realtime_summary`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<crate::link::timing::TimingFigures>,
+    /// The scenario's `[environment]`, if it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<EnvironmentRecord>,
+}
+
+/// The environment as the summary records it: the orbit (rate and period, and the
+/// altitude if the scenario gives it) and the external torques on the bus.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvironmentRecord {
+    /// Orbit altitude, km, if the scenario gives the orbit by its altitude.
+    pub orbit_altitude_km: Option<f64>,
+    /// Orbit rate `n`, rad/s (no orbit: absent).
+    pub orbit_rate_rad_s: Option<f64>,
+    /// Orbit period `2 pi / n`, s.
+    pub orbit_period_s: Option<f64>,
+    /// Argument of latitude at t = 0, deg.
+    pub orbit_phase_deg: Option<f64>,
+    /// Constant external torque on the bus, bus frame, N m.
+    pub external_torque_nm: [f64; 3],
+    /// Periodic torque on the bus: amplitude (bus frame, N m), period (s), phase (deg).
+    pub periodic_torque_nm: Option<[f64; 3]>,
+    /// Its period, s.
+    pub periodic_torque_period_s: Option<f64>,
+    /// Its phase, deg.
+    pub periodic_torque_phase_deg: Option<f64>,
+}
+
+impl EnvironmentRecord {
+    /// The record of `e`.
+    pub fn of(e: &crate::input::scenario::EnvironmentSettings) -> Self {
+        let (orbit, periodic) = (e.model.orbit, e.model.periodic_torque_bus);
+        Self {
+            orbit_altitude_km: e.orbit_altitude_km,
+            orbit_rate_rad_s: orbit.map(|o| o.rate_rad_s),
+            orbit_period_s: orbit.map(|o| o.period_s()),
+            orbit_phase_deg: orbit.map(|o| o.phase_rad.to_degrees()),
+            external_torque_nm: e.model.torque_bus_nm.into(),
+            periodic_torque_nm: periodic.map(|p| p.amplitude_nm.into()),
+            periodic_torque_period_s: periodic.map(|p| p.period_s),
+            periodic_torque_phase_deg: periodic.map(|p| p.phase_rad.to_degrees()),
+        }
+    }
 }
 
 impl Summary {
@@ -168,8 +210,10 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
             controllable_pointing_error_rms_deg: f64::NAN,
             controllable_pointing_error_max_deg: 0.0,
             lost_axis_error_max_deg: 0.0,
+            lost_axis_error_end_deg: 0.0,
         },
         realtime: None,
+        environment: None,
     }
 }
 

@@ -24,6 +24,14 @@
 //! strut = 1
 //! kind = "fractured"          # or "stuck"
 //! at = 20.0
+//! [environment]               # optional; every key optional
+//! orbit_altitude_km = 500.0   # circular orbit, km above a spherical Earth; or
+//! # orbit_rate_rad_s = 1.1e-3 # the orbit rate (exactly one of the two)
+//! orbit_phase_deg = 0.0       # argument of latitude at t = 0 (default 0)
+//! external_torque_nm = [0.0, 0.0, 1e-5]     # constant, bus frame
+//! periodic_torque_nm = [1e-5, 1e-5, 0.0]    # amplitude, bus frame ...
+//! periodic_torque_period_s = 5677.0         # ... its period (needed with it)
+//! periodic_torque_phase_deg = 0.0           # A sin(2 pi t / P + phase), default 0
 //! ```
 //!
 //! - `initial.attitude_error_deg` is a rotation vector about the bus axes (deg): the
@@ -33,7 +41,7 @@
 //! - `slew.target_deg` is a rotation vector about the bus axes (deg) from the initial
 //!   target: at `slew.at` the target attitude becomes that rotation.
 //!
-//! Every key is required except `output_rate`, `[slew]`, `[fault_aware]` and `[[failures]]`; unknown
+//! Every key is required except `output_rate`, `[slew]`, `[fault_aware]`, `[[failures]]` and `[environment]`; unknown
 //! keys are refused. Checks, each refused with a message naming the file, the key,
 //! the value (as written) and the reason, with the line and column when the key is in
 //! the file:
@@ -47,7 +55,12 @@
 //!   [`FailureSchedule::add`]);
 //! - `step` a whole division of the flight software's base tick `1 / fdi_rate_hz`
 //!   (the flight software runs every k plant steps);
-//! - `output_rate` a whole division of the step rate `1 / step`.
+//! - `output_rate` a whole division of the step rate `1 / step`;
+//! - `[environment]`: every number finite; exactly one of `orbit_altitude_km` (> 0) and
+//!   `orbit_rate_rad_s` (> 0) if there is an orbit, `orbit_phase_deg` only with one;
+//!   `periodic_torque_nm` and `periodic_torque_period_s` (> 0) together,
+//!   `periodic_torque_phase_deg` only with them. The model is `vip_model::environment`
+//!   (orbit in the inertial x-y plane, gravity gradient on both bodies).
 //!
 //! The configuration file is read with [`load_config`](crate::input::config::load_config);
 //! its error is wrapped (`config = "...": <the configuration reader's message>`). The
@@ -69,6 +82,7 @@ mod read;
 use std::fmt;
 use std::path::PathBuf;
 
+use vip_model::environment::Environment;
 use vip_model::failure::{Failure, FailureSchedule};
 use vip_model::{StrutModel, VipConfig};
 
@@ -168,6 +182,16 @@ pub struct Slew {
     pub at_s: f64,
 }
 
+/// `[environment]` as read: the plant's [`Environment`] and the orbit's altitude if
+/// the file gives it (else the orbit is given by its rate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvironmentSettings {
+    /// `orbit_altitude_km`, as written.
+    pub orbit_altitude_km: Option<f64>,
+    /// The environment the plant steps with.
+    pub model: Environment,
+}
+
 /// A validated scenario: everything one closed-loop run needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -201,6 +225,8 @@ pub struct Scenario {
     pub failures: Vec<Failure>,
     /// Settings of the fault-aware controller.
     pub fault_aware: FaultAwareSettings,
+    /// The surroundings (`[environment]`), if any: orbit, external torque on the bus.
+    pub environment: Option<EnvironmentSettings>,
     /// Where each value was written in the file, for checks after reading.
     places: Places,
 }

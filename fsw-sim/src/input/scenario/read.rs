@@ -3,14 +3,16 @@
 
 use std::path::Path;
 
+use nalgebra::Vector3;
 use serde::Deserialize;
 use vip_model::StrutModel;
 use vip_model::VipConfig;
+use vip_model::environment::{Environment, Orbit, PeriodicTorque};
 use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 
 use super::{
-    ControllerKind, DEFAULT_OUTPUT_RATE_HZ, Disturbances, FaultAwareSettings, Initial, InvalidScenario, Scenario, ScenarioConfigError,
-    ScenarioError, Slew, whole_ratio,
+    ControllerKind, DEFAULT_OUTPUT_RATE_HZ, Disturbances, EnvironmentSettings, FaultAwareSettings, Initial, InvalidScenario, Scenario,
+    ScenarioConfigError, ScenarioError, Slew, whole_ratio,
 };
 use crate::input::config::load_config;
 use crate::input::diagnostics::{Document, Seg, format_path, key};
@@ -35,6 +37,7 @@ struct FileScenario {
     fault_aware: Option<FileFaultAware>,
     #[serde(default)]
     failures: Vec<FileFailure>,
+    environment: Option<FileEnvironment>,
 }
 
 #[derive(Deserialize)]
@@ -72,6 +75,18 @@ struct FileFailure {
     at: f64,
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileEnvironment {
+    orbit_altitude_km: Option<f64>,
+    orbit_rate_rad_s: Option<f64>,
+    orbit_phase_deg: Option<f64>,
+    external_torque_nm: Option<[f64; 3]>,
+    periodic_torque_nm: Option<[f64; 3]>,
+    periodic_torque_period_s: Option<f64>,
+    periodic_torque_phase_deg: Option<f64>,
+}
+
 // ---------------------------------------------------------------------------
 // Reading
 // ---------------------------------------------------------------------------
@@ -102,6 +117,7 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
     let (config_path, config) = configuration(doc, file, path)?;
     let failures = failures(doc, file, kinds, config.n_struts())?;
     rates(doc, file, &config, output_rate_hz)?;
+    let environment = file.environment.as_ref().map(|e| environment(doc, e)).transpose()?;
     if let Some(fa) = &file.fault_aware
         && let Some(s) = config.struts.iter().find(|s| fa.dither > s.params.actuator_force_limit_n)
     {
@@ -127,6 +143,7 @@ fn build(doc: &Doc<'_>, file: &FileScenario, path: &Path) -> Result<Scenario, Sc
         slew,
         failures,
         fault_aware,
+        environment,
         places: doc.0.places(),
     })
 }
@@ -287,6 +304,80 @@ fn rates(doc: &Doc<'_>, file: &FileScenario, config: &VipConfig, output_rate_hz:
         ));
     }
     Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// The environment
+// ---------------------------------------------------------------------------
+
+/// `[environment]`: every number finite; exactly one of the orbit's altitude (> 0 km)
+/// and rate (> 0 rad/s), the phase only with one of them; the periodic torque's
+/// amplitude and period (> 0 s) together, its phase only with them.
+fn environment(doc: &Doc<'_>, e: &FileEnvironment) -> Result<EnvironmentSettings, ScenarioError> {
+    let k = |name: &'static str| [key("environment"), key(name)];
+    for (name, x) in [
+        ("orbit_altitude_km", e.orbit_altitude_km),
+        ("orbit_rate_rad_s", e.orbit_rate_rad_s),
+        ("orbit_phase_deg", e.orbit_phase_deg),
+        ("periodic_torque_period_s", e.periodic_torque_period_s),
+        ("periodic_torque_phase_deg", e.periodic_torque_phase_deg),
+    ] {
+        if let Some(x) = x {
+            doc.finite(&k(name), x)?;
+        }
+    }
+    for (name, v) in [("external_torque_nm", e.external_torque_nm), ("periodic_torque_nm", e.periodic_torque_nm)] {
+        if let Some(v) = v {
+            doc.finite3(&k(name), &v)?;
+        }
+    }
+    let phase_rad = e.orbit_phase_deg.unwrap_or(0.0).to_radians();
+    let orbit = match (e.orbit_altitude_km, e.orbit_rate_rad_s) {
+        (Some(_), Some(_)) => {
+            return Err(doc.invalid(&k("orbit_rate_rad_s"), "", "give the orbit by orbit_altitude_km or by orbit_rate_rad_s, not both"));
+        }
+        (Some(h), None) if h <= 0.0 => return Err(doc.invalid(&k("orbit_altitude_km"), "", "the orbit altitude must be positive (km)")),
+        (Some(h), None) => Some(Orbit::from_altitude_m(h * 1e3, phase_rad)),
+        (None, Some(n)) if n <= 0.0 => return Err(doc.invalid(&k("orbit_rate_rad_s"), "", "the orbit rate must be positive (rad/s)")),
+        (None, Some(n)) => Some(Orbit { rate_rad_s: n, phase_rad }),
+        (None, None) if e.orbit_phase_deg.is_some() => {
+            return Err(doc.invalid(&k("orbit_phase_deg"), "", "the orbit phase needs an orbit (orbit_altitude_km or orbit_rate_rad_s)"));
+        }
+        (None, None) => None,
+    };
+    let periodic = match (e.periodic_torque_nm, e.periodic_torque_period_s) {
+        (Some(_), None) => {
+            return Err(doc.invalid(&k("periodic_torque_nm"), "", "a periodic torque needs its period, periodic_torque_period_s (s)"));
+        }
+        (None, Some(_)) => {
+            return Err(doc.invalid(
+                &k("periodic_torque_period_s"),
+                "",
+                "a period needs the periodic torque's amplitude, periodic_torque_nm (N m)",
+            ));
+        }
+        (Some(_), Some(p)) if p <= 0.0 => {
+            return Err(doc.invalid(&k("periodic_torque_period_s"), "", "the period must be positive (s)"));
+        }
+        (Some(a), Some(p)) => Some(PeriodicTorque {
+            amplitude_nm: Vector3::from(a),
+            period_s: p,
+            phase_rad: e.periodic_torque_phase_deg.unwrap_or(0.0).to_radians(),
+        }),
+        (None, None) if e.periodic_torque_phase_deg.is_some() => {
+            return Err(doc.invalid(
+                &k("periodic_torque_phase_deg"),
+                "",
+                "the phase needs a periodic torque (periodic_torque_nm, periodic_torque_period_s)",
+            ));
+        }
+        (None, None) => None,
+    };
+    let torque_bus_nm = Vector3::from(e.external_torque_nm.unwrap_or([0.0; 3]));
+    Ok(EnvironmentSettings {
+        orbit_altitude_km: e.orbit_altitude_km,
+        model: Environment { orbit, torque_bus_nm, periodic_torque_bus: periodic },
+    })
 }
 
 /// The parsed file, for placing the values it refuses.
