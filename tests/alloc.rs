@@ -141,3 +141,33 @@ fn positive_control_vec_counts() {
     assert_eq!(v.len(), 10);
     assert!(n >= 1, "a vec! was not counted: {n}");
 }
+
+/// The environment's loads (orbit with gravity gradient and tidal forces, constant and
+/// periodic bus torque), evaluated at every RK4 stage as the run loop does: no
+/// allocation either.
+#[test]
+fn step_with_the_environment_allocates_nothing() {
+    use vip_model::environment::{Bodies, Environment, Orbit, PeriodicTorque};
+    let cfg = reference_config();
+    let env = Environment {
+        orbit: Some(Orbit::from_altitude_m(500e3, 0.3)),
+        torque_bus_nm: Vector3::new(1e-5, 0.0, 0.0),
+        periodic_torque_bus: Some(PeriodicTorque { amplitude_nm: Vector3::new(0.0, 1e-5, 0.0), period_s: 5677.0, phase_rad: 0.0 }),
+    };
+    for model in [StrutModel::Massless, StrutModel::TwoPiece] {
+        let mut plant = Plant::new(&cfg, model, H);
+        let bodies = Bodies::of(plant.model());
+        let (result, count) = allocs_during(|| {
+            for _ in 0..STEPS {
+                plant.step_with(H, |t, x| {
+                    let mut inputs = Inputs::default();
+                    black_box(&env).add_to(&bodies, t, x, &mut inputs);
+                    inputs
+                })?;
+            }
+            Ok::<_, vip_model::StepError>(())
+        });
+        result.unwrap_or_else(|e| panic!("{model:?}: {e}"));
+        assert_eq!(count, 0, "{model:?}: {count} allocations");
+    }
+}
