@@ -1,7 +1,8 @@
 //! `Plant::step` allocates nothing: massless and two-piece struts, nominal, with a
-//! stuck strut and with a fractured one, including the step in which the failure
-//! sets in (split at the onset; for a stuck strut, the plastic-impact velocity
-//! projection), counted by a global allocator.
+//! stuck strut, with a fractured one and with every other failure kind (a degradation
+//! with a ramp), including the step in which the failure sets in (split at the onset;
+//! for a stuck strut, the plastic-impact velocity projection; for a ramp, the step that
+//! holds its end), counted by a global allocator.
 //!
 //! The counter is thread-local (other test threads allocating do not count) and read
 //! with `try_with` (no panic during thread teardown). This file is its own test binary,
@@ -61,7 +62,10 @@ fn allocations(model: StrutModel, failure: Option<FailureKind>) -> Counts {
     s.up.omega_rad_s = Vector3::new(0.0, 0.0, 1e-2);
     plant.set_state(s);
     if let Some(kind) = failure {
-        plant.schedule(Failure { strut: 1, kind, at_s: ONSET_S }).unwrap_or_else(|e| panic!("{e}"));
+        // A degradation ramps over 40 steps, its end (a second split) inside the run.
+        let f =
+            if kind.takes_fraction() { Failure::degraded(1, kind, ONSET_S, 0.5, Some(40.25 * H)) } else { Failure::new(1, kind, ONSET_S) };
+        plant.schedule(f).unwrap_or_else(|e| panic!("{e}"));
     }
     let mut inputs = Inputs::default();
     inputs.strut_actuator_n[2] = 5.0;
@@ -89,6 +93,11 @@ fn allocations(model: StrutModel, failure: Option<FailureKind>) -> Counts {
     match failure {
         None => assert_eq!(status, StrutStatus::Healthy),
         Some(FailureKind::Fractured) => assert_eq!(status, StrutStatus::Fractured),
+        Some(FailureKind::FracturedCaptive) => assert_eq!(status, StrutStatus::FracturedCaptive),
+        Some(FailureKind::ActuatorLost) => assert_eq!(status, StrutStatus::ActuatorLost),
+        // The ramp is over: the whole fraction lost.
+        Some(FailureKind::StiffnessLoss) => assert_eq!(status, StrutStatus::StiffnessLoss { remaining: 0.5 }),
+        Some(FailureKind::DampingLoss) => assert_eq!(status, StrutStatus::DampingLoss { remaining: 0.5 }),
         Some(FailureKind::Stuck) => {
             assert!(matches!(status, StrutStatus::Stuck { .. }), "{status:?}");
             // The sticking impact removed the strut's length rate (Baumgarte holds the
@@ -132,6 +141,15 @@ fn step_allocates_nothing_two_piece_stuck() {
 #[test]
 fn step_allocates_nothing_two_piece_fractured() {
     assert_eq!(allocations(StrutModel::TwoPiece, Some(FailureKind::Fractured)), NONE);
+}
+
+#[test]
+fn step_allocates_nothing_for_every_kind() {
+    for model in [StrutModel::Massless, StrutModel::TwoPiece] {
+        for kind in FailureKind::ALL {
+            assert_eq!(allocations(model, Some(kind)), NONE, "{model:?} {kind}");
+        }
+    }
 }
 
 /// The detector works: a `vec!` is counted.

@@ -89,7 +89,10 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
         strut_model: "linear-spring-damper".to_string(),
         controller: "pd-steering".to_string(),
         seed: 42,
-        failures: fractured.map(|strut| FailureRecord { strut, kind: "fractured".to_string(), at: 10.0 }).into_iter().collect(),
+        failures: fractured
+            .map(|strut| FailureRecord { strut, kind: "fractured".to_string(), at: 10.0, fraction: None, ramp_s: None })
+            .into_iter()
+            .collect(),
         figures: Figures {
             stable: true,
             settling_time_s: Some(31.25),
@@ -98,6 +101,8 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             rate_jitter_rms_rad_s: 1.234e-5,
             rotor_band_torque_rms_nm: 0.0351,
             max_bus_disturbance_torque_nm: 0.2513,
+            final_attitude_error_deg: 0.001,
+            max_platform_rotation_deg: 0.02,
         },
         sim_time_s: 60.0,
         wall_time_s: 1.5,

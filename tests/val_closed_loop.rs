@@ -65,7 +65,7 @@ fn val_rigid_mount_behaves_as_rigid_satellite() {
     scn.duration_s = 40.0;
     scn.disturbances.sensor_noise = false;
     scn.disturbances.imbalance = false;
-    scn.failures = (1..=6).map(|strut| Failure { strut, kind: FailureKind::Stuck, at_s: 0.0 }).collect();
+    scn.failures = (1..=6).map(|strut| Failure::new(strut, FailureKind::Stuck, 0.0)).collect();
     let s = run(&scn);
     let design = rigid_settling_s(&scn, 0.5, 0.01);
     let got = s.figures.settling_time_s.expect("rigid mount settles");

@@ -113,7 +113,7 @@ fn val_dissipation_never_adds_energy() {
         let mut s = disturbed(plant.state());
         s.up.omega_rad_s = Vector3::new(0.01, -0.02, 0.03);
         plant.set_state(s);
-        plant.schedule(Failure { strut: 4, kind: FailureKind::Stuck, at_s: 0.0 }).unwrap();
+        plant.schedule(Failure::new(4, FailureKind::Stuck, 0.0)).unwrap();
         plant.step(H, &Inputs::default()).unwrap();
         let status = plant.status().to_vec();
         let mut e_prev = plant.model().energy(plant.state(), &status);

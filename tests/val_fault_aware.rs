@@ -17,7 +17,7 @@ const ONSET_S: f64 = 20.0123;
 fn run(base: &Scenario, controller: ControllerKind, failure: Option<(u8, FailureKind)>) -> Summary {
     let mut scn = base.clone();
     scn.controller = controller;
-    scn.failures = failure.map(|(strut, kind)| Failure { strut, kind, at_s: ONSET_S }).into_iter().collect();
+    scn.failures = failure.map(|(strut, kind)| Failure::new(strut, kind, ONSET_S)).into_iter().collect();
     run::run(&Prepared::new(scn.clone()).unwrap(), None, |_| {}).unwrap().summary
 }
 

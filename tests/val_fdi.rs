@@ -110,8 +110,9 @@ fn run_with(cfg: &VipConfig, params: &FdiParams<f64>, failure: Option<Failure>, 
 
 fn expected(kind: FailureKind) -> StrutDecision {
     match kind {
-        FailureKind::Fractured => StrutDecision::Fractured,
+        FailureKind::Fractured | FailureKind::FracturedCaptive => StrutDecision::Fractured,
         FailureKind::Stuck => StrutDecision::Stuck,
+        other => panic!("the FDI has no name for {other} (issue 13)"),
     }
 }
 
@@ -122,7 +123,7 @@ fn every_single_failure(name: &str, cfg: &VipConfig, dither_n: f64) -> [f64; 2] 
     let mut failures = Vec::new();
     for (k, kind) in [FailureKind::Fractured, FailureKind::Stuck].into_iter().enumerate() {
         for strut in 1..=cfg.n_struts() as u8 {
-            let o = run(cfg, Some(Failure { strut, kind, at_s: ONSET_S }), ONSET_S + 0.05, dither_n, 7 + u64::from(strut), false);
+            let o = run(cfg, Some(Failure::new(strut, kind, ONSET_S)), ONSET_S + 0.05, dither_n, 7 + u64::from(strut), false);
             let i = usize::from(strut - 1);
             let latency = o.isolated_tick[i].map(|t| t as f64 * 1e-3 - ONSET_S);
             let others: Vec<usize> = (0..cfg.n_struts()).filter(|&j| j != i && o.decisions[j] != StrutDecision::Healthy).collect();
@@ -203,7 +204,7 @@ fn val_no_false_alarm_one_hour() {
 fn passive_detector_on_a_quiet_platform() {
     let cfg = vip_tests::reference();
     for kind in [FailureKind::Fractured, FailureKind::Stuck] {
-        let o = run(&cfg, Some(Failure { strut: 1, kind, at_s: ONSET_S }), ONSET_S + 0.5, 0.0, 3, false);
+        let o = run(&cfg, Some(Failure::new(1, kind, ONSET_S)), ONSET_S + 0.5, 0.0, 3, false);
         println!("no dither, strut 1 {}: decision {:?} after 500 ms, events {}", kind.name(), o.decisions[0], o.events.len());
         assert!(o.decisions.iter().enumerate().all(|(j, d)| j == 0 || *d == StrutDecision::Healthy), "no other strut flagged");
     }
@@ -238,7 +239,7 @@ fn val_f32_detector() {
     let p64: FdiParams<f64> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
     let p32: FdiParams<f32> = fsw_sim::fsw::fdi_params::fdi_params(&cfg, fsw_sim::fsw::fdi_params::SUGGESTED_DITHER_AMPLITUDE_N);
     for kind in [FailureKind::Fractured, FailureKind::Stuck] {
-        let o = run_f32(&cfg, &p32, &p64, Failure { strut: 2, kind, at_s: ONSET_S });
+        let o = run_f32(&cfg, &p32, &p64, Failure::new(2, kind, ONSET_S));
         println!("f32 strut 2 {}: {:?} at {:?}", kind.name(), o.0, o.1);
         assert_eq!(o.0[1], expected(kind));
         assert!(o.1.is_some_and(|t| t as f64 * 1e-3 - ONSET_S <= LATENCY_LIMIT_S));
@@ -360,7 +361,7 @@ fn event_log_drop_and_sensor_fault_counts_in_a_run() {
     // Sanity of the log on a real run with a fault: the events are FaultDetected then
     // FaultIsolated for the failed strut only.
     let cfg = vip_tests::reference();
-    let o = run(&cfg, Some(Failure { strut: 4, kind: FailureKind::Stuck, at_s: ONSET_S }), ONSET_S + 0.05, 0.5, 1, false);
+    let o = run(&cfg, Some(Failure::new(4, FailureKind::Stuck, ONSET_S)), ONSET_S + 0.05, 0.5, 1, false);
     let codes: Vec<EventCode> = o.events.iter().map(|e| e.code).collect();
     assert_eq!(codes, [EventCode::FaultDetected, EventCode::FaultIsolated]);
     assert!(o.events.iter().all(|e| e.strut == 4));

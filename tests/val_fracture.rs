@@ -18,7 +18,7 @@ fn val_fracture_drift_ends_at_the_stops() {
         let cfg = reference();
         let stroke = cfg.struts[0].params.stroke_limit_m;
         let mut plant = Plant::new(&cfg, model, H);
-        plant.schedule(Failure { strut: 1, kind: FailureKind::Fractured, at_s: 0.0 }).unwrap();
+        plant.schedule(Failure::new(1, FailureKind::Fractured, 0.0)).unwrap();
         let torque = Vector3::new(2.0, -1.0, 3.0);
         let inputs = Inputs { torque_up_nm: torque, torque_bus_nm: -torque, ..Inputs::default() };
         let l0 = plant.model().struts[0].natural_length_m;

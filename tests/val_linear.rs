@@ -17,8 +17,8 @@ const STEP_S: f64 = 5e-4;
 fn cases() -> [(&'static str, Vec<FailureSpec>); 3] {
     [
         ("nominal", vec![]),
-        ("fractured:1", vec![FailureSpec { strut: 1, kind: FailureKind::Fractured }]),
-        ("stuck:1", vec![FailureSpec { strut: 1, kind: FailureKind::Stuck }]),
+        ("fractured:1", vec![FailureSpec::new(1, FailureKind::Fractured)]),
+        ("stuck:1", vec![FailureSpec::new(1, FailureKind::Stuck)]),
     ]
 }
 
@@ -43,7 +43,7 @@ fn sine_dwell(cfg: &VipConfig, failures: &[FailureSpec], f_hz: f64) -> Complex<f
     let amp = 0.05;
     let mut plant = Plant::new(cfg, StrutModel::Massless, STEP_S);
     for f in failures {
-        plant.schedule(Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).unwrap();
+        plant.schedule(Failure::new(f.strut, f.kind, 0.0)).unwrap();
     }
     let w = 2.0 * PI * f_hz;
     let load = |t: f64| {
@@ -224,7 +224,7 @@ fn strut_channels_behave() {
         let f = linear_h(&ss, Input::Strut(0), Output::StrutForce(j), 1e-3);
         assert!(f.norm() < 1e-5, "strut {} force {f} N/N", j + 1);
     }
-    let stuck = linear_model(&cfg, &[FailureSpec { strut: 1, kind: FailureKind::Stuck }], BusMode::Fixed);
+    let stuck = linear_model(&cfg, &[FailureSpec::new(1, FailureKind::Stuck)], BusMode::Fixed);
     for input in [Input::Torque(0), Input::Force(2), Input::Strut(1)] {
         let h = linear_h(&stuck, input, Output::StrutLength(0), 1.0);
         assert!(h.norm() < 1e-9, "{input:?}: {h}");

@@ -22,7 +22,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
         let verdict = margins::margins(&cfg, &fsw_params(&cfg), &set, &MarginOptions::default()).unwrap();
         let mut scn = base.clone();
         scn.duration_s = 60.0;
-        scn.failures = set.iter().map(|f: &FailureSpec| Failure { strut: f.strut, kind: f.kind, at_s: 0.0 }).collect();
+        scn.failures = set.iter().map(|f: &FailureSpec| Failure::new(f.strut, f.kind, 0.0)).collect();
         let mut rows = Vec::<Row>::new();
         let summary = run::run(&Prepared::new(scn.clone()).unwrap(), Some(&mut rows), |_| {}).unwrap().summary;
         let mut reached = false;
@@ -59,8 +59,7 @@ fn val_margins_verdicts_match_nonlinear_runs() {
 #[test]
 fn margins_json_shape() {
     let cfg = reference();
-    let r = margins::margins(&cfg, &fsw_params(&cfg), &[FailureSpec { strut: 2, kind: FailureKind::Stuck }], &MarginOptions::default())
-        .unwrap();
+    let r = margins::margins(&cfg, &fsw_params(&cfg), &[FailureSpec::new(2, FailureKind::Stuck)], &MarginOptions::default()).unwrap();
     let v = serde_json::to_value(&r).unwrap();
     assert_eq!(v["failures"][0]["strut"], 2);
     assert_eq!(v["failures"][0]["kind"], "stuck");
@@ -107,7 +106,7 @@ fn nominal_loop_is_the_rigid_design() {
 fn far_end_stops_are_not_a_stable_case() {
     let mut cfg = reference();
     cfg.struts[0].params.stroke_limit_m = 0.25;
-    let fractured = [FailureSpec { strut: 1, kind: FailureKind::Fractured }];
+    let fractured = [FailureSpec::new(1, FailureKind::Fractured)];
     let r = margins::margins(&cfg, &fsw_params(&cfg), &fractured, &MarginOptions::default()).unwrap();
     assert!(!r.stable && r.regime == "beyond-linear", "{} {}", r.stable, r.regime);
     let r = margins::margins(&reference(), &fsw_params(&reference()), &fractured, &MarginOptions::default()).unwrap();

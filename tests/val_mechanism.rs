@@ -14,7 +14,7 @@ const H: f64 = 5e-4;
 /// (rad) and the fractured strut's length change (m) at the end.
 fn push(cfg: &VipConfig, strut: u8, dir: Vector3<f64>) -> (Vector3<f64>, f64) {
     let mut plant = Plant::new(cfg, StrutModel::Massless, H);
-    plant.schedule(Failure { strut, kind: FailureKind::Fractured, at_s: 0.0 }).unwrap();
+    plant.schedule(Failure::new(strut, FailureKind::Fractured, 0.0)).unwrap();
     let (amp, dur) = (0.002, 2.0);
     let l0 = plant.evaluate(&Inputs::default()).unwrap().struts[usize::from(strut - 1)].length_m;
     let n = (dur / H) as usize;

@@ -35,9 +35,12 @@ fn independent_frequencies(cfg: &VipConfig, failures: &[FailureSpec], bus: BusMo
         let jq = s.q_bus_m.cross(&u);
         let full = [u.x, u.y, u.z, jp.x, jp.y, jp.z, -u.x, -u.y, -u.z, -jq.x, -jq.y, -jq.z];
         let row = DVector::from_iterator(n, full.iter().take(n).cloned());
-        match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
-            None => k += &row * row.transpose() * s.params.stiffness_n_m,
-            Some(FailureKind::Fractured) => {}
+        let failure = failures.iter().find(|f| f.strut == s.id);
+        let kept = 1.0 - failure.and_then(|f| f.fraction).unwrap_or(0.0);
+        match failure.map(|f| f.kind) {
+            None | Some(FailureKind::ActuatorLost | FailureKind::DampingLoss) => k += &row * row.transpose() * s.params.stiffness_n_m,
+            Some(FailureKind::StiffnessLoss) => k += &row * row.transpose() * (kept * s.params.stiffness_n_m),
+            Some(FailureKind::Fractured | FailureKind::FracturedCaptive) => {}
             Some(FailureKind::Stuck) => constraints.push(row),
         }
     }
@@ -82,7 +85,7 @@ fn single_failures(n: u8) -> Vec<Vec<FailureSpec>> {
     let mut cases = vec![vec![]];
     for kind in [FailureKind::Fractured, FailureKind::Stuck] {
         for strut in 1..=n {
-            cases.push(vec![FailureSpec { strut, kind }]);
+            cases.push(vec![FailureSpec::new(strut, kind)]);
         }
     }
     cases
@@ -114,20 +117,20 @@ fn val_zero_modes_count() {
     assert_eq!(count(&[], BusMode::Fixed), 0);
     assert_eq!(count(&[], BusMode::Free), 6);
     for strut in 1..=6 {
-        let fr = [FailureSpec { strut, kind: FailureKind::Fractured }];
-        let st = [FailureSpec { strut, kind: FailureKind::Stuck }];
+        let fr = [FailureSpec::new(strut, FailureKind::Fractured)];
+        let st = [FailureSpec::new(strut, FailureKind::Stuck)];
         assert_eq!(count(&fr, BusMode::Fixed), 1, "fractured {strut}, bus fixed");
         assert_eq!(count(&fr, BusMode::Free), 7, "fractured {strut}, bus free");
         assert_eq!(count(&st, BusMode::Fixed), 0, "stuck {strut}, bus fixed");
         assert_eq!(count(&st, BusMode::Free), 6, "stuck {strut}, bus free");
     }
     // Two-piece struts change the mass, not the count.
-    let fr = [FailureSpec { strut: 3, kind: FailureKind::Fractured }];
+    let fr = [FailureSpec::new(3, FailureKind::Fractured)];
     assert_eq!(modes::modes(&cfg, StrutModel::TwoPiece, &fr, BusMode::Fixed).unwrap().zero_modes, 1);
     // The redundant platform keeps all six degrees of freedom held after any fracture.
     let octo = octostrut();
     for strut in 1..=8 {
-        let fr = [FailureSpec { strut, kind: FailureKind::Fractured }];
+        let fr = [FailureSpec::new(strut, FailureKind::Fractured)];
         assert_eq!(modes::modes(&octo, StrutModel::Massless, &fr, BusMode::Fixed).unwrap().zero_modes, 0, "octostrut fractured {strut}");
     }
 }

@@ -32,7 +32,7 @@ fn run_drift(model: StrutModel, strut: u8) -> f64 {
     plant.set_state(s);
     // Onset inside a step and while the strut moves: exercises the split step and
     // the sticking impact.
-    plant.schedule(Failure { strut, kind: FailureKind::Stuck, at_s: 0.30025 }).unwrap();
+    plant.schedule(Failure::new(strut, FailureKind::Stuck, 0.30025)).unwrap();
     let i = usize::from(strut) - 1;
     let mut worst = 0.0f64;
     let mut force_seen = 0.0f64;
@@ -69,7 +69,7 @@ fn val_stuck_length_holds_two_piece() {
 fn val_stuck_force_is_tension_under_pull() {
     let cfg = reference();
     let mut plant = Plant::new(&cfg, StrutModel::Massless, H);
-    plant.schedule(Failure { strut: 2, kind: FailureKind::Stuck, at_s: 0.0 }).unwrap();
+    plant.schedule(Failure::new(2, FailureKind::Stuck, 0.0)).unwrap();
     let pull = 50.0;
     let inputs = Inputs { force_up_n: Vector3::new(0.0, 0.0, pull), force_bus_n: Vector3::new(0.0, 0.0, -pull), ..Inputs::default() };
     // Ramp the pull in over 1 s so the response is quasi-static, then settle.
@@ -98,7 +98,7 @@ fn val_dependent_stuck_set_is_refused() {
     let cfg = octostrut();
     let mut plant = Plant::new(&cfg, StrutModel::Massless, H);
     for strut in 1..=8 {
-        plant.schedule(Failure { strut, kind: FailureKind::Stuck, at_s: 0.0 }).unwrap();
+        plant.schedule(Failure::new(strut, FailureKind::Stuck, 0.0)).unwrap();
     }
     let err = plant.step(H, &Inputs::default()).unwrap_err();
     assert!(
@@ -121,7 +121,7 @@ fn val_all_six_stuck_is_rigid() {
     s.up.velocity_m_s = Vector3::new(0.0, 0.0, 0.01).cross(&s.up.position_m);
     plant.set_state(s);
     for strut in 1..=6 {
-        plant.schedule(Failure { strut, kind: FailureKind::Stuck, at_s: 0.0 }).unwrap();
+        plant.schedule(Failure::new(strut, FailureKind::Stuck, 0.0)).unwrap();
     }
     for _ in 0..20_000 {
         plant.step_with(H, |t, _| Inputs { torque_up_nm: Vector3::new(0.1 * t.sin(), 0.0, 0.0), ..Inputs::default() }).unwrap();

@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("whole study, massless", |b| b.iter(|| black_box(analyse(StrutModel::Massless))));
     g.bench_function("whole study, two-piece", |b| b.iter(|| black_box(analyse(StrutModel::TwoPiece))));
     g.finish();
-    let fractured = [FailureSpec { strut: 1, kind: FailureKind::Fractured }];
+    let fractured = [FailureSpec::new(1, FailureKind::Fractured)];
     c.bench_function("margins fractured:1 (both regimes)", |b| {
         b.iter(|| black_box(margins::margins(&cfg, &params, &fractured, &MarginOptions::default()).unwrap()))
     });

@@ -44,7 +44,7 @@ fn plant(cfg: &VipConfig, model: StrutModel, failure: Option<FailureKind>) -> Pl
     state.up.attitude = UnitQuaternion::from_scaled_axis(d * 1e-3).into_inner();
     plant.set_state(state);
     if let Some(kind) = failure {
-        if let Err(e) = plant.schedule(Failure { strut: 1, kind, at_s: 0.0 }) {
+        if let Err(e) = plant.schedule(Failure::new(1, kind, 0.0)) {
             panic!("schedule: {e}");
         }
         if let Err(e) = plant.step(H, &Inputs::default()) {

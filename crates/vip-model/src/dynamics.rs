@@ -11,9 +11,11 @@
 //! ```
 //! where `F_b,i`, `F_a,i` are the forces strut `i` applies to the up platform at `b_i`
 //! and to the bus at `a_i` (e), and `tau_*` its joint torques (e): see [`crate::strut`].
-//! Fractured struts drop out of every sum but for their end stops; stuck struts contribute joint friction and,
-//! in the two-piece model, inertia, while their axial force is the multiplier of
-//! [`crate::constraint`].
+//! Fractured struts drop out of every sum (eq. 2); captive fractured struts keep only
+//! their end stops; stuck struts contribute joint friction and, in the two-piece model,
+//! inertia, while their axial force is the multiplier of [`crate::constraint`]. A strut
+//! whose actuator is lost, or whose stiffness or damping is degraded, keeps its force law
+//! with a zero actuator force or its `k` or `c` times the remaining share.
 
 use core::fmt;
 
@@ -265,23 +267,32 @@ impl PlantModel {
     ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let two_piece = self.strut_model == StrutModel::TwoPiece;
         let st: [StrutStatus; N] = core::array::from_fn(|i| status.get(i).copied().unwrap_or_default());
-        let actuator = X(core::array::from_fn(|i| inputs.strut_actuator_n.get(i).copied().unwrap_or(0.0)));
-        let detail = outs.is_some() || st.iter().any(|s| *s != StrutStatus::Healthy);
-        let ev = lanes::eval(consts, up, bus, actuator, st.map(|s| s == StrutStatus::Healthy), two_piece, detail);
-        // End-stop loads of fractured struts: on the up platform (force, moment) and
-        // on the bus (force, moment), e.
+        // A strut whose actuator is lost gets no actuator force, whatever is commanded.
+        let actuator = X(core::array::from_fn(|i| match st.get(i) {
+            Some(s) if !s.actuator_acts() => 0.0,
+            _ => inputs.strut_actuator_n.get(i).copied().unwrap_or(0.0),
+        }));
+        let law = lanes::ForceLaw {
+            on: st.map(|s| s.has_force_law()),
+            stiffness_scale: X(st.map(|s| s.stiffness_scale())),
+            damping_scale: X(st.map(|s| s.damping_scale())),
+        };
+        let detail = outs.is_some() || st.iter().any(|s| !s.has_force_law());
+        let ev = lanes::eval(consts, up, bus, actuator, &law, two_piece, detail);
+        // End-stop loads of captive fractured struts: on the up platform (force, moment)
+        // and on the bus (force, moment), e.
         let mut stops = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for (i, (s, &st)) in self.struts.iter().zip(st.iter()).enumerate() {
             if let Some(d) = &ev.detail
                 && let Some(o) = outs.as_deref_mut().and_then(|o| o.get_mut(i))
             {
                 let (force_n, end_stop_force_n) = match st {
-                    StrutStatus::Healthy => (d.force.lane(i), d.stop.lane(i)),
-                    StrutStatus::Fractured => {
+                    StrutStatus::FracturedCaptive => {
                         let stop = fractured_stop(s, d.length.lane(i), d.length_rate.lane(i));
                         (stop, stop)
                     }
-                    StrutStatus::Stuck { .. } => (0.0, 0.0),
+                    StrutStatus::Fractured | StrutStatus::Stuck { .. } => (0.0, 0.0),
+                    _ => (d.force.lane(i), d.stop.lane(i)),
                 };
                 *o = StrutOutput {
                     length_m: d.length.lane(i),
@@ -292,8 +303,8 @@ impl PlantModel {
                 };
             }
             match (st, &ev.detail) {
-                (StrutStatus::Fractured, Some(d)) => {
-                    // Only the tube's travel stops still act (see `fractured_stop`).
+                (StrutStatus::FracturedCaptive, Some(d)) => {
+                    // Only the housing's travel stops still act (see `fractured_stop`).
                     let stop = fractured_stop(s, d.length.lane(i), d.length_rate.lane(i));
                     if stop != 0.0 {
                         let force_b = -(d.l_vec.lane(i) / d.length.lane(i)) * stop;
@@ -322,7 +333,7 @@ impl PlantModel {
         }
         // Lanes past the last strut repeat it and must not count.
         let n = self.struts.len();
-        let mut active = st.map(|s| s != StrutStatus::Fractured);
+        let mut active = st.map(|s| !s.is_fractured());
         for a in active.iter_mut().skip(n) {
             *a = false;
         }
@@ -493,7 +504,8 @@ impl PlantModel {
     }
 
     /// Total mechanical energy: kinetic energy of bodies and strut parts, strain
-    /// energy of the healthy struts and of the end stops (a fractured strut's too), J.
+    /// energy of the struts with a force law (at their present stiffness) and of the end
+    /// stops (a captive fractured strut's too), J.
     pub fn energy(&self, state: &PlantState, status: &[StrutStatus]) -> f64 {
         let up = BodyFrame::new(&state.up);
         let bus = BodyFrame::new(&state.bus);
@@ -503,10 +515,10 @@ impl PlantModel {
             + 0.5 * bus.omega_body.dot(&(self.inertia_bus * bus.omega_body));
         for (i, s) in self.struts.iter().enumerate() {
             let st = status.get(i).copied().unwrap_or_default();
-            if matches!(st, StrutStatus::Healthy | StrutStatus::Fractured) {
+            if st.has_force_law() || st == StrutStatus::FracturedCaptive {
                 let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
                 let x = k.length_m - s.natural_length_m;
-                let spring = if st == StrutStatus::Healthy { 0.5 * s.params.stiffness_n_m * x * x } else { 0.0 };
+                let spring = if st.has_force_law() { 0.5 * st.stiffness_scale() * s.params.stiffness_n_m * x * x } else { 0.0 };
                 e += spring + strut::end_stop_energy(&s.params, x);
             }
         }
@@ -518,7 +530,7 @@ impl PlantModel {
 
     fn for_each_part(&self, up: &BodyFrame, bus: &BodyFrame, status: &[StrutStatus], mut f: impl FnMut(f64, &Vector3<f64>, &Vector3<f64>)) {
         for (i, s) in self.struts.iter().enumerate() {
-            if matches!(status.get(i), Some(StrutStatus::Fractured)) {
+            if status.get(i).is_some_and(StrutStatus::is_fractured) {
                 continue;
             }
             let k = strut_kinematics(up, bus, &s.q_bus_m, &s.p_up_m);
@@ -551,12 +563,12 @@ fn plant_rate(state: &PlantState, accel: &GenVec) -> PlantRate {
     }
 }
 
-/// Axial force of a fractured strut, tension positive: only its end stops. The pieces
-/// stay on their joints and in their tube, so the tube's travel stops still bound the
+/// Axial force of a captive fractured strut, tension positive: only its end stops. The
+/// pieces stay on their joints and in their housing, so its travel stops still bound the
 /// strut's length; everything else (spring, damper, actuator, joint friction, the
-/// parts' inertia) is gone. This is what ends the mechanism drift of a fractured
-/// platform: the mechanism direction is exactly the one that changes this strut's
-/// length.
+/// parts' inertia) is gone. This is what ends the mechanism drift of a captive fracture:
+/// the mechanism direction is exactly the one that changes this strut's length. (The
+/// paper's fracture, [`StrutStatus::Fractured`], keeps not even the stops.)
 #[inline]
 fn fractured_stop(s: &Strut, length_m: f64, length_rate_m_s: f64) -> f64 {
     strut::end_stop_force(&s.params, length_m - s.natural_length_m, length_rate_m_s)
@@ -716,8 +728,19 @@ mod tests {
         for (i, s) in model.struts.iter().enumerate() {
             let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
             let mut force_b = Vector3::zeros();
+            let mut degraded = *s;
+            degraded.params.stiffness_n_m *= match status[i] {
+                StrutStatus::StiffnessLoss { remaining } => remaining,
+                _ => 1.0,
+            };
+            degraded.params.damping_n_s_m *= match status[i] {
+                StrutStatus::DampingLoss { remaining } => remaining,
+                _ => 1.0,
+            };
             match status[i] {
-                StrutStatus::Fractured => {
+                // Nothing acts (eq. 2).
+                StrutStatus::Fractured => continue,
+                StrutStatus::FracturedCaptive => {
                     // Only the travel stops act.
                     let stop = strut::end_stop_force(&s.params, k.length_m - s.natural_length_m, k.length_rate_m_s);
                     let force_b = -k.dir * stop;
@@ -727,7 +750,10 @@ mod tests {
                     m_bus -= k.arm_q.cross(&force_b);
                     continue;
                 }
-                StrutStatus::Healthy => force_b -= k.dir * strut::axial_force(s, &k, inputs.strut_actuator_n[i]).0,
+                StrutStatus::ActuatorLost => force_b -= k.dir * strut::axial_force(s, &k, 0.0).0,
+                StrutStatus::Healthy | StrutStatus::StiffnessLoss { .. } | StrutStatus::DampingLoss { .. } => {
+                    force_b -= k.dir * strut::axial_force(&degraded, &k, inputs.strut_actuator_n[i]).0
+                }
                 StrutStatus::Stuck { .. } => {}
             }
             let fr = strut::joint_friction(&s.params, &k, &up, &bus);
@@ -764,8 +790,12 @@ mod tests {
                 // Far enough out that some struts ride their end stops.
                 state.up.position_m += Vector3::new(0.0, 0.0, 0.02);
                 let mut status = [StrutStatus::Healthy; MAX_STRUTS];
-                status[1] = StrutStatus::Fractured;
+                status[0] = StrutStatus::ActuatorLost;
+                status[1] = StrutStatus::FracturedCaptive;
+                status[2] = StrutStatus::StiffnessLoss { remaining: 0.3 };
+                status[3] = StrutStatus::DampingLoss { remaining: 0.6 };
                 status[4] = StrutStatus::Stuck { length_m: m.struts[4].natural_length_m };
+                status[5] = StrutStatus::Fractured;
                 let inputs = Inputs {
                     force_up_n: Vector3::new(1.0, -2.0, 0.5),
                     torque_up_nm: Vector3::new(0.1, 0.2, -0.1),
@@ -814,16 +844,21 @@ mod tests {
             let state = disturbed(&m);
             let mut status = [StrutStatus::Healthy; 6];
             status[0] = StrutStatus::Stuck { length_m: m.struts[0].natural_length_m };
-            status[3] = StrutStatus::Fractured;
+            status[3] = StrutStatus::FracturedCaptive;
             let inputs = Inputs { strut_actuator_n: [1.0, -2.0, 3.0, 0.5, -0.5, 2.0, 0.0, 0.0], ..Inputs::default() };
             let (Ok(r), Ok(e)) = (m.rate(&state, &status, &inputs), m.evaluate(&state, &status, &inputs)) else {
                 panic!("evaluation failed")
             };
             assert_eq!(r, e.rate);
-            // The stuck strut carries the constraint force; the fractured one (driven far
-            // by this state's bus rotation) only its end-stop force.
+            // The stuck strut carries the constraint force; the captive fractured one
+            // (driven far by this state's bus rotation) only its end-stop force.
             assert!(e.struts[0].force_n != 0.0, "{:?}", e.struts[0]);
             assert_eq!(e.struts[3].force_n, e.struts[3].end_stop_force_n);
+            assert!(e.struts[3].force_n != 0.0, "{:?}", e.struts[3]);
+            // The paper's fracture: nothing, not even the stops.
+            status[3] = StrutStatus::Fractured;
+            let Ok(e) = m.evaluate(&state, &status, &inputs) else { panic!("evaluation failed") };
+            assert_eq!((e.struts[3].force_n, e.struts[3].end_stop_force_n), (0.0, 0.0));
         }
     }
 }

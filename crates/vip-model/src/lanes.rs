@@ -338,17 +338,29 @@ pub(crate) struct TwoPieceLanes<const N: usize> {
     pub q_in_up: V<N>,
 }
 
-/// Evaluates the struts. `force_law[l]`: lane `l` is a healthy strut (spring, damper,
-/// actuator, end stops); otherwise its axial force is zero (stuck: the constraint
-/// force is added after the solve; fractured: the caller ignores the lane). `detail`:
-/// also return the kinematics (for reports and stuck-strut constraints).
+/// Which lanes have a force law, and the factors on their stiffness and damping.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ForceLaw<const N: usize> {
+    /// Lane `l` has the force law (spring, damper, actuator, end stops).
+    pub on: [bool; N],
+    /// Factor on `k` (1: as configured; a stiffness loss is below 1).
+    pub stiffness_scale: X<N>,
+    /// Factor on `c`.
+    pub damping_scale: X<N>,
+}
+
+/// Evaluates the struts. `law.on[l]`: lane `l` has a force law (spring, damper,
+/// actuator, end stops; `k` and `c` times the lane's factors); otherwise its axial
+/// force is zero (stuck: the constraint force is added after the solve; fractured: the
+/// caller ignores the lane). `detail`: also return the kinematics (for reports and
+/// stuck-strut constraints).
 #[inline]
 pub(crate) fn eval<const N: usize>(
     c: &Consts<N>,
     up: &BodyFrame,
     bus: &BodyFrame,
     actuator: X<N>,
-    force_law: [bool; N],
+    law: &ForceLaw<N>,
     two_piece: bool,
     detail: bool,
 ) -> Eval<N> {
@@ -371,8 +383,9 @@ pub(crate) fn eval<const N: usize>(
     let x = length - c.natural_length;
     let mut stop = X::default();
     let mut force = X::default();
-    let linear = c.stiffness * x + c.damping * length_rate;
-    for (l, _) in force_law.iter().enumerate().filter(|(_, on)| **on) {
+    // A factor of 1 is exact: the healthy struts' forces are those of the scalar law.
+    let linear = (c.stiffness * law.stiffness_scale) * x + (c.damping * law.damping_scale) * length_rate;
+    for (l, _) in law.on.iter().enumerate().filter(|(_, on)| **on) {
         let s = end_stop_force(c.stroke.0[l], c.stop_stiffness.0[l], c.stop_damping.0[l], x.0[l], length_rate.0[l]);
         stop.0[l] = s;
         force.0[l] = linear.0[l] - strut::saturate(actuator.0[l], c.actuator_limit.0[l]) + s;

@@ -4,7 +4,9 @@
 //! Failures take effect at their own onset time: a step that contains an onset is
 //! split there (at most one split per strut). At a sticking instant the velocity is
 //! projected onto the constraint (a plastic impact), then the Baumgarte-stabilised
-//! constraint holds the length.
+//! constraint holds the length. A ramped degradation (stiffness or damping loss) is
+//! evaluated at each integrator stage's own time, and a step that contains the end of
+//! a ramp is split there too (the loss's kink falls on a step boundary).
 
 use core::borrow::Borrow;
 use core::fmt;
@@ -64,8 +66,12 @@ pub struct Plant {
     status: [StrutStatus; MAX_STRUTS],
     schedule: FailureSchedule,
     applied: [bool; MAX_STRUTS],
-    /// Some scheduled failure is not applied yet (else a step is one plain sub-step).
+    /// Some scheduled failure is not applied yet, or a ramp is not over (else a step is
+    /// one plain sub-step).
     pending: bool,
+    /// Some applied degradation is still ramping: the stages evaluate the status at
+    /// their own time.
+    ramping: bool,
 }
 
 impl Plant {
@@ -86,6 +92,7 @@ impl Plant {
             schedule: FailureSchedule::new(),
             applied: [false; MAX_STRUTS],
             pending: false,
+            ramping: false,
         }
     }
 
@@ -132,23 +139,28 @@ impl Plant {
         self.model.evaluate(&self.state, self.status(), inputs).map_err(|error| StepError::Dynamics { error, time_s: self.time_s })
     }
 
-    /// Applies every failure whose onset is at or before `now + eps`.
+    /// Applies every failure whose onset is at or before `now + eps`, and brings the
+    /// ramped degradations to the present time.
     fn apply_due(&mut self, eps: f64) -> Result<(), StepError> {
         let mut newly_stuck = false;
         for i in 0..self.model.n_struts() {
             let Some(f) = self.schedule.of_index(i).copied() else { continue };
             let done = self.applied.get(i).copied().unwrap_or(true);
-            if done || f.at_s > self.time_s + eps {
+            if done {
+                if f.kind.takes_fraction()
+                    && let Some(s) = self.status.get_mut(i)
+                {
+                    *s = f.status_at(self.time_s, 0.0);
+                }
                 continue;
             }
-            let new = match f.kind {
-                FailureKind::Fractured => StrutStatus::Fractured,
-                FailureKind::Stuck => {
-                    newly_stuck = true;
-                    let length_m = self.model.strut_kinematics(&self.state, i).map_or(0.0, |k| k.length_m);
-                    StrutStatus::Stuck { length_m }
-                }
-            };
+            if f.at_s > self.time_s + eps {
+                continue;
+            }
+            newly_stuck |= f.kind == FailureKind::Stuck;
+            let length_m = self.model.strut_kinematics(&self.state, i).map_or(0.0, |k| k.length_m);
+            // Applied at its own onset (the step is split there): a ramp starts from zero.
+            let new = f.status_at(self.time_s, length_m);
             if let (Some(s), Some(a)) = (self.status.get_mut(i), self.applied.get_mut(i)) {
                 *s = new;
                 *a = true;
@@ -161,18 +173,20 @@ impl Plant {
                 .map_err(|error| StepError::Dynamics { error, time_s: self.time_s })?;
             self.state.set_velocity(&v);
         }
-        self.pending =
-            (0..self.model.n_struts()).any(|i| self.schedule.of_index(i).is_some() && !self.applied.get(i).copied().unwrap_or(true));
+        let now = self.time_s + eps;
+        self.ramping = self.schedule.iter().any(|f| f.at_s <= now && f.ramp_end_s().is_some_and(|e| e > now));
+        self.pending = self.ramping
+            || (0..self.model.n_struts()).any(|i| self.schedule.of_index(i).is_some() && !self.applied.get(i).copied().unwrap_or(true));
         Ok(())
     }
 
-    /// The earliest onset not yet applied, strictly after now + eps.
+    /// The earliest onset not yet applied or end of a ramp, strictly after now + eps.
     fn next_onset(&self, eps: f64) -> Option<f64> {
-        (0..self.model.n_struts())
+        let onsets = (0..self.model.n_struts())
             .filter(|&i| !self.applied.get(i).copied().unwrap_or(true))
-            .filter_map(|i| self.schedule.of_index(i).map(|f| f.at_s))
-            .filter(|&t| t > self.time_s + eps)
-            .reduce(f64::min)
+            .filter_map(|i| self.schedule.of_index(i).map(|f| f.at_s));
+        let ramp_ends = self.schedule.iter().filter_map(Failure::ramp_end_s);
+        onsets.chain(ramp_ends).filter(|&t| t > self.time_s + eps).reduce(f64::min)
     }
 
     /// Advances by `h_s` with constant inputs.
@@ -211,8 +225,8 @@ impl Plant {
             self.time_s = t_end;
             return Ok(());
         }
-        // One sub-step per onset inside the step plus the last one: bounded.
-        for _ in 0..=MAX_STRUTS {
+        // One sub-step per onset and per ramp end inside the step plus the last one: bounded.
+        for _ in 0..=2 * MAX_STRUTS {
             self.apply_due(eps)?;
             let target = match self.next_onset(eps) {
                 Some(t) if t < t_end - eps => t,
@@ -236,12 +250,18 @@ impl Plant {
     {
         let t0 = self.time_s;
         let model = &self.model;
-        let status = self.status.get(..model.n_struts()).unwrap_or(&self.status);
+        let n = model.n_struts();
+        let status = self.status.get(..n).unwrap_or(&self.status);
+        let (schedule, ramping) = (&self.schedule, self.ramping);
         let mut stages = [Coupled { plant: PlantRate::zero(), extra: X::Rate::default() }; 4];
         let start = Coupled { plant: self.state, extra: *extra };
         let next = rk4_into(&start, t0, h, &mut stages, |t, x, out| {
             let (inputs, extra_rate) = f(t, &x.plant, &x.extra);
             out.extra = extra_rate;
+            if ramping {
+                let now = ramped(&self.status, schedule, t);
+                return model.rate_into(&x.plant, now.get(..n).unwrap_or(&now), inputs.borrow(), &mut out.plant);
+            }
             model.rate_into(&x.plant, status, inputs.borrow(), &mut out.plant)
         })
         .map_err(|error| StepError::Dynamics { error, time_s: t0 })?;
@@ -254,6 +274,20 @@ impl Plant {
         *extra = next.extra;
         Ok(())
     }
+}
+
+/// The strut conditions at time `t_s`: `status` with each applied degradation's loss
+/// taken at `t_s` (a stage of a step inside a ramp).
+fn ramped(status: &[StrutStatus; MAX_STRUTS], schedule: &FailureSchedule, t_s: f64) -> [StrutStatus; MAX_STRUTS] {
+    let mut now = *status;
+    for (i, s) in now.iter_mut().enumerate() {
+        if matches!(s, StrutStatus::StiffnessLoss { .. } | StrutStatus::DampingLoss { .. })
+            && let Some(f) = schedule.of_index(i)
+        {
+            *s = f.status_at(t_s, 0.0);
+        }
+    }
+    now
 }
 
 /// The plant's state with an extra state integrated alongside (or its rate).

@@ -21,12 +21,14 @@
 //! holds its last value (sample and hold); [`Sample::fresh`] says which. The gimbal
 //! encoders sample every base tick. All strut sensors share one rate and one flag.
 //!
-//! **Failed struts.** A fractured strut's encoder still reads the distance between its
+//! **Failed struts.** A fractured strut's (either kind's) encoder still reads the distance between its
 //! two joints (the broken strut's pieces are assumed to stay on their joints and the
 //! encoder to keep measuring the joint-to-joint distance, which is what
 //! [`crate::StrutOutput::length_m`] reports); its load cell reads zero force plus
-//! noise. A stuck strut's load cell reads the constraint force, which
-//! [`crate::Evaluation`] already reports as its `force_n`.
+//! noise (a captive one's too: its stop loads go through the housing, not the load
+//! cell). A stuck strut's load cell reads the constraint force, which
+//! [`crate::Evaluation`] already reports as its `force_n`; the degraded kinds' load
+//! cells read their (degraded) axial force.
 //!
 //! **Noise.** Deterministic: channel `c` draws from [`Rng::for_stream`]`(seed, c)`, the
 //! channel ids in [`stream`]. A channel draws only when it samples, so adding a strut,
@@ -41,7 +43,6 @@ use crate::cmg::CmgState;
 use crate::config::SensorConfig;
 use crate::consts::{MAX_STRUTS, NUM_CMGS};
 use crate::dynamics::Evaluation;
-use crate::failure::StrutStatus;
 use crate::rng::Rng;
 use crate::state::PlantState;
 
@@ -344,7 +345,7 @@ impl SensorSuite {
                     *force = 0.0;
                     continue;
                 }
-                let true_force = if out.status == StrutStatus::Fractured { 0.0 } else { out.force_n };
+                let true_force = if out.status.is_fractured() { 0.0 } else { out.force_n };
                 *len = noisy(out.length_m, sig.strut_length_m, noise, rl);
                 *force = noisy(true_force, sig.strut_force_n, noise, rf);
             }

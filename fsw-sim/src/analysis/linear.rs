@@ -230,8 +230,10 @@ fn setup(cfg: &VipConfig, failures: &[FailureSpec], opts: &LinearOptions) -> any
     let mut status = reference_status(&cfg, failures);
     for id in &opts.stops_engaged {
         let i = cfg.struts.iter().position(|s| s.id == *id).ok_or_else(|| anyhow::anyhow!("strut {id} does not exist"))?;
-        if status[i] != StrutStatus::Fractured {
-            anyhow::bail!("strut {id} is not fractured: only a fractured strut's end stop can be taken as engaged");
+        if status[i] != StrutStatus::FracturedCaptive {
+            anyhow::bail!(
+                "strut {id} is not fractured-captive: only a captive fractured strut's end stop can be taken as engaged (a fractured strut of eq. 2 has none)"
+            );
         }
         let p = &mut cfg.struts[i].params;
         p.stiffness_n_m = p.end_stop_stiffness_n_m;
@@ -243,14 +245,23 @@ fn setup(cfg: &VipConfig, failures: &[FailureSpec], opts: &LinearOptions) -> any
     Ok(Setup { model, status, reference })
 }
 
-/// Strut conditions at the reference pose for a failure set.
+/// Strut conditions at the reference pose for a failure set. A degradation is taken at
+/// the end of its ramp (`k` or `c` times `1 - fraction`); a lost actuator leaves the
+/// strut's spring and damper, and its actuator channel (`strut-N`) moves nothing.
 pub fn reference_status(cfg: &VipConfig, failures: &[FailureSpec]) -> Vec<StrutStatus> {
     cfg.struts
         .iter()
-        .map(|s| match failures.iter().find(|f| f.strut == s.id).map(|f| f.kind) {
-            None => StrutStatus::Healthy,
-            Some(FailureKind::Fractured) => StrutStatus::Fractured,
-            Some(FailureKind::Stuck) => StrutStatus::Stuck { length_m: cfg.natural_length_m(s) },
+        .map(|s| {
+            let Some(f) = failures.iter().find(|f| f.strut == s.id) else { return StrutStatus::Healthy };
+            let remaining = 1.0 - f.fraction.unwrap_or(0.0);
+            match f.kind {
+                FailureKind::Fractured => StrutStatus::Fractured,
+                FailureKind::FracturedCaptive => StrutStatus::FracturedCaptive,
+                FailureKind::Stuck => StrutStatus::Stuck { length_m: cfg.natural_length_m(s) },
+                FailureKind::ActuatorLost => StrutStatus::ActuatorLost,
+                FailureKind::StiffnessLoss => StrutStatus::StiffnessLoss { remaining },
+                FailureKind::DampingLoss => StrutStatus::DampingLoss { remaining },
+            }
         })
         .collect()
 }

@@ -32,9 +32,12 @@
 //! attitude only by driving the platform along the mechanism, by far more than its
 //! stroke. So the verdict also simulates the linear closed loop from the reference
 //! initial error (0.5 deg about each axis, the shipped scenarios'), and where a strut's
-//! travel passes its stroke limit, a fractured strut is taken as in contact with its end
-//! stop (linearised on the contact, [`LinearOptions::stops_engaged`]) and the loop is
-//! analysed again in that regime: what the nonlinear plant then does.
+//! travel passes its stroke limit, a captive fractured strut (`fractured-captive`) is
+//! taken as in contact with its end stop (linearised on the contact,
+//! [`LinearOptions::stops_engaged`]) and the loop is analysed again in that regime: what
+//! the nonlinear plant then does. A fractured strut of the paper's eq. 2 (`fractured`)
+//! has no stops: its mechanism is bounded by nothing, and a loop with its zero poles is
+//! not stabilised.
 
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
@@ -394,8 +397,11 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
     let stroke: Vec<f64> = cfg.struts.iter().map(|s| s.params.stroke_limit_m).collect();
     let id = |i: usize| cfg.struts[i].id;
     let mut notes = Vec::new();
-    let beyond: Vec<usize> = (0..cfg.n_struts()).filter(|&i| linear.peak_travel_m[i] > stroke[i]).collect();
-    let fractured: Vec<u8> = failures.iter().filter(|f| f.kind == FailureKind::Fractured).map(|f| f.strut).collect();
+    // A fractured strut of eq. 2 has no stops: its travel is bounded by nothing but the
+    // linear range. A captive one's stops engage beyond its stroke.
+    let free: Vec<u8> = failures.iter().filter(|f| f.kind == FailureKind::Fractured).map(|f| f.strut).collect();
+    let beyond: Vec<usize> = (0..cfg.n_struts()).filter(|&i| linear.peak_travel_m[i] > stroke[i] && !free.contains(&id(i))).collect();
+    let fractured: Vec<u8> = failures.iter().filter(|f| f.kind == FailureKind::FracturedCaptive).map(|f| f.strut).collect();
     if linear.zero_poles > 0 {
         notes.push(format!(
             "{} closed-loop poles at zero: a mechanism of the platform that no strut resists; the loop cannot hold it, it only \
@@ -414,7 +420,15 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
         ));
     }
     let linear_range: Vec<f64> = cfg.struts.iter().map(|s| LINEAR_TRAVEL_FRACTION * cfg.natural_length_m(s)).collect();
+    // A mechanism nothing bounds (eq. 2) leaves the loop drifting: not stabilised.
+    let unbounded = !free.is_empty() && linear.zero_poles > 0;
+    if unbounded {
+        notes.push(format!(
+            "fractured strut(s) {free:?} (eq. 2) keep no travel stops: nothing bounds the mechanism, and the attitude is not stabilised"
+        ));
+    }
     let linear_ok = linear.unstable_poles == 0
+        && !unbounded
         && beyond.is_empty()
         && linear.peak_travel_m.iter().zip(&linear_range).all(|(p, r)| p.is_finite() && p <= r);
     let far_stops: Vec<u8> =
@@ -464,12 +478,13 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
     })
 }
 
-/// Nominal and every single-strut failure (fractured, then stuck, by strut id).
+/// Nominal and every single-strut failure (fractured, fractured-captive, then stuck, by
+/// strut id).
 pub fn single_failure_sets(cfg: &VipConfig) -> Vec<Vec<FailureSpec>> {
     let mut sets = vec![Vec::new()];
-    for kind in [FailureKind::Fractured, FailureKind::Stuck] {
+    for kind in [FailureKind::Fractured, FailureKind::FracturedCaptive, FailureKind::Stuck] {
         for s in &cfg.struts {
-            sets.push(vec![FailureSpec { strut: s.id, kind }]);
+            sets.push(vec![FailureSpec::new(s.id, kind)]);
         }
     }
     sets

@@ -74,7 +74,7 @@ fn arr(v: &Vector3<f64>) -> [f64; 3] {
 /// signed so that `s > 0`) and `s = dl/dq` of strut `strut` fractured, or `None` if
 /// the fracture leaves no mechanism.
 fn held_mechanism(cfg: &VipConfig, strut_model: StrutModel, strut: u8) -> anyhow::Result<Option<([f64; 6], f64)>> {
-    let fail = [FailureSpec { strut, kind: FailureKind::Fractured }];
+    let fail = [FailureSpec::new(strut, FailureKind::Fractured)];
     let held = modes::reduced_model(cfg, strut_model, &fail, BusMode::Fixed)?;
     let und = modes::undamped_modes(&held)?;
     if und.zero_modes == 0 {

@@ -97,11 +97,7 @@ pub struct Study {
 /// diagrams.
 fn representative(cfg: &VipConfig) -> Vec<Vec<FailureSpec>> {
     let first = cfg.struts.first().map_or(1, |s| s.id);
-    vec![
-        Vec::new(),
-        vec![FailureSpec { strut: first, kind: FailureKind::Fractured }],
-        vec![FailureSpec { strut: first, kind: FailureKind::Stuck }],
-    ]
+    vec![Vec::new(), vec![FailureSpec::new(first, FailureKind::Fractured)], vec![FailureSpec::new(first, FailureKind::Stuck)]]
 }
 
 /// Loop magnitude and phase of axis `axis` of the free-bus, centre-of-mass-held model.

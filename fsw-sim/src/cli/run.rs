@@ -159,9 +159,9 @@ pub fn failure_table(a: &FailureTableArgs) -> anyhow::Result<()> {
     )?;
     writeln!(out, "|---|---|---|---|---|---|---|---|---|---|")?;
     let mut cases = vec![None];
-    for kind in [FailureKind::Fractured, FailureKind::Stuck] {
+    for kind in [FailureKind::Fractured, FailureKind::FracturedCaptive, FailureKind::Stuck] {
         for s in &base.config.struts {
-            cases.push(Some(Failure { strut: s.id, kind, at_s: onset_s }));
+            cases.push(Some(Failure::new(s.id, kind, onset_s)));
         }
     }
     for case in cases {

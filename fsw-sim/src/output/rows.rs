@@ -40,7 +40,7 @@ pub const SETUP: [Quantity; 3] = [
 ];
 
 /// The figures of the run, in the order of the tables.
-pub const FIGURES: [Quantity; 25] = [
+pub const FIGURES: [Quantity; 27] = [
     q("stable", "", |s| Some(yes_no(s.figures.stable))),
     q("settling time", "s", |s| Some(s.figures.settling_time_s.map_or_else(|| "not settled".to_string(), format_number))),
     q("pointing error RMS", "deg", |s| Some(format_number(s.figures.pointing_error_rms_deg))),
@@ -48,6 +48,8 @@ pub const FIGURES: [Quantity; 25] = [
     q("rate jitter RMS (> 1 Hz)", "rad/s", |s| Some(format_number(s.figures.rate_jitter_rms_rad_s))),
     q("rotor-band torque RMS (80-120 Hz)", "N·m", |s| Some(format_number(s.figures.rotor_band_torque_rms_nm))),
     q("max bus disturbance torque", "N·m", |s| Some(format_number(s.figures.max_bus_disturbance_torque_nm))),
+    q("final attitude error", "deg", |s| finite(s.figures.final_attitude_error_deg)),
+    q("largest platform rotation relative to the bus", "deg", |s| finite(s.figures.max_platform_rotation_deg)),
     q("simulated time", "s", |s| Some(format_number(s.sim_time_s))),
     q("wall-clock time", "s", |s| Some(format_number(s.wall_time_s))),
     q("wall-clock speed", "x real time", |s| Some(format_number(s.speed_x_real_time))),
@@ -69,9 +71,21 @@ pub const FIGURES: [Quantity; 25] = [
     q("real-time deadline misses", "", |s| s.realtime.as_ref().and_then(|r| r.paced.as_ref()).map(|p| p.deadline_misses.to_string())),
 ];
 
-/// A failure in words: `strut 3 fractured at 10 s`.
+/// A failure in words: `strut 3 fractured at 10 s`, `strut 1 stiffness-loss 0.5 over 10 s at 0 s`.
 pub fn failure_text(f: &FailureRecord) -> String {
-    format!("strut {} {} at {} s", f.strut, f.kind, format_number(f.at))
+    let mut what = format!("strut {} {}", f.strut, f.kind);
+    if let Some(x) = f.fraction {
+        what += &format!(" {}", format_number(x));
+    }
+    if let Some(r) = f.ramp_s {
+        what += &format!(" over {} s", format_number(r));
+    }
+    format!("{what} at {} s", format_number(f.at))
+}
+
+/// A figure that a summary written before it existed reads as NaN: shown as n/a.
+fn finite(v: f64) -> Option<String> {
+    v.is_finite().then(|| format_number(v))
 }
 
 /// The failures of a run in one line ("none" when there are none).

@@ -4,9 +4,21 @@
 //! about the axes that remain controllable.
 //!
 //! - a **detection** is the first `FaultIsolated` event of a strut that failed in the
-//!   scenario, of the right kind, at or after its onset; `detected_s` is the tick time;
+//!   scenario, of the right kind, at or after its onset; `detected_s` is the tick time.
+//!   The FDI of vip-fsw names two kinds: its `fractured` matches a scenario failure
+//!   `fractured` or `fractured-captive` (the strut transmits no force law in both; the
+//!   FDI cannot tell whether stops remain), its `stuck` matches `stuck`;
 //! - a **false alarm** is any other `FaultIsolated` event (a healthy strut, the wrong
-//!   kind, or before the onset);
+//!   kind, a repeat, or before the onset). When the strut does have a scenario failure
+//!   at or before the event (of another kind, or already detected), the alarm says
+//!   which (`failed_as`). That is
+//!   the rule for the kinds the FDI has no name for yet (`actuator-lost`,
+//!   `stiffness-loss`, `damping-loss`; their isolation is issue 13's): an isolation of
+//!   such a strut is not a detection, because what the FDI reports (and what the
+//!   fault-aware controller then does, dropping the strut or taking it as frozen) is not
+//!   what happened; it is listed as a false alarm *of a failed strut*, not of a healthy
+//!   one, so a reader can tell the two apart. Not being isolated is not counted against
+//!   these kinds (no missed detections are counted for any kind);
 //! - an **end-stop contact** starts at a base tick where some strut's end-stop force is
 //!   non-zero and was zero at the tick before; its time is counted in base ticks;
 //!   `after_detection` counts the contacts that begin after the last detection;
@@ -51,6 +63,19 @@ pub struct FalseAlarm {
     pub kind: String,
     /// When, s.
     pub at_s: f64,
+    /// The scenario's kind of this strut's failure, when it had one at or before the
+    /// event (a failed strut isolated under another name); absent for a healthy strut.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed_as: Option<String>,
+}
+
+/// The FDI's kind `isolated` names the scenario's kind `failed`.
+pub fn kinds_match(isolated: FaultKind, failed: vip_model::FailureKind) -> bool {
+    use vip_model::FailureKind as F;
+    match isolated {
+        FaultKind::Fractured => matches!(failed, F::Fractured | F::FracturedCaptive),
+        FaultKind::Stuck => failed == F::Stuck,
+    }
 }
 
 /// End-stop contacts.
@@ -146,7 +171,8 @@ impl FaultTracker {
             let Some(kind) = FaultKind::from_code(e.values[0] as u8).filter(|k| f64::from(k.code()) == e.values[0]) else { continue };
             let strut = e.strut;
             let t = e.tick as f64 * self.tick_s;
-            let matching = self.failures.iter().find(|f| f.strut == strut && f.kind.name() == kind.name() && t + 1e-9 >= f.at_s);
+            let failed = self.failures.iter().find(|f| f.strut == strut && t + 1e-9 >= f.at_s);
+            let matching = failed.filter(|f| kinds_match(kind, f.kind));
             let already = self.detections.iter().any(|d| d.strut == strut);
             match matching {
                 Some(f) if !already => {
@@ -164,7 +190,12 @@ impl FaultTracker {
                         self.lost.push(l.clone());
                     }
                 }
-                _ => self.false_alarms.push(FalseAlarm { strut, kind: kind.name().to_string(), at_s: t }),
+                _ => self.false_alarms.push(FalseAlarm {
+                    strut,
+                    kind: kind.name().to_string(),
+                    at_s: t,
+                    failed_as: failed.map(|f| f.kind.name().to_string()),
+                }),
             }
         }
     }

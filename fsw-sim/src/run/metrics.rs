@@ -127,6 +127,9 @@ pub struct Metrics {
     max_tenth: f64,
     all_finite: bool,
     last_t: f64,
+    // The error at the last sample, and the largest platform rotation relative to the bus.
+    last_error_deg: f64,
+    max_relative_rotation_deg: f64,
 }
 
 /// Per-sample filtered quantities, for the time series.
@@ -160,6 +163,18 @@ pub struct Figures {
     /// Maximum of the > 1 Hz bus torque norm over the last 20 %, N m.
     #[serde(deserialize_with = "nan_if_null")]
     pub max_bus_disturbance_torque_nm: f64,
+    /// Norm of the bus attitude error at the last sample, deg.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub final_attitude_error_deg: f64,
+    /// Largest rotation angle of the up platform relative to the bus over the whole run
+    /// (the angle of `q_bus^-1 q_up`; zero at the reference pose), deg.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub max_platform_rotation_deg: f64,
+}
+
+/// What a summary written before a figure existed reads as.
+fn nan() -> f64 {
+    f64::NAN
 }
 
 impl Metrics {
@@ -182,7 +197,19 @@ impl Metrics {
             max_tenth: 0.0,
             all_finite: true,
             last_t: 0.0,
+            last_error_deg: f64::NAN,
+            max_relative_rotation_deg: 0.0,
         }
+    }
+
+    /// Adds the up platform's rotation angle relative to the bus at one sample, deg (a
+    /// non-finite angle makes the figure NaN).
+    pub fn push_platform_rotation(&mut self, angle_deg: f64) {
+        self.max_relative_rotation_deg = if angle_deg.is_nan() || self.max_relative_rotation_deg.is_nan() {
+            f64::NAN
+        } else {
+            self.max_relative_rotation_deg.max(angle_deg)
+        };
     }
 
     /// Adds one sample: attitude error (deg, rotation vector), true bus rate (rad/s)
@@ -192,6 +219,7 @@ impl Metrics {
         self.all_finite &= finite;
         self.last_t = t_s;
         let e = error_deg.norm();
+        self.last_error_deg = e;
         self.initial_error_deg.get_or_insert(e);
         let above = error_deg.amax() > SETTLING_THRESHOLD_DEG || !finite;
         if above {
@@ -234,6 +262,8 @@ impl Metrics {
             rate_jitter_rms_rad_s: self.jitter_rms.value(),
             rotor_band_torque_rms_nm: self.band_rms.value(),
             max_bus_disturbance_torque_nm: self.max_disturbance,
+            final_attitude_error_deg: self.last_error_deg,
+            max_platform_rotation_deg: self.max_relative_rotation_deg,
         }
     }
 }

@@ -320,6 +320,7 @@ impl<'a> Loop<'a> {
         let err_deg = (self.target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
         self.faults.plant(t, &eval, &err_deg);
         let filtered = self.metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
+        self.metrics.push_platform_rotation(s.up_attitude_in_bus().angle().to_degrees());
         self.band.push(filtered.rotor_band_torque_nm);
         if tick.is_multiple_of(self.ticks_per_row)
             && let Some(sink) = rows
@@ -396,7 +397,7 @@ impl<'a> Loop<'a> {
             strut_model: scn.strut_model.name().to_string(),
             controller: scn.controller.name().to_string(),
             seed: scn.seed,
-            failures: scn.failures.iter().map(|f| FailureRecord { strut: f.strut, kind: f.kind.name().to_string(), at: f.at_s }).collect(),
+            failures: scn.failures.iter().map(FailureRecord::of).collect(),
             verdict: verdict(&figures, error.as_deref(), &scn.failures) + &lost_axes_note(&faults),
             figures,
             sim_time_s: sim_time,

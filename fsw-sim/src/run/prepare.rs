@@ -15,7 +15,7 @@
 
 use std::path::Path;
 
-use vip_model::{FailureKind, StrutModel};
+use vip_model::StrutModel;
 
 use crate::analysis::mechanism::{Mechanism, mechanism};
 use crate::analysis::step_limits::StepLimits;
@@ -101,7 +101,7 @@ fn check_step(scn: &Scenario) -> Result<StepLimits, ScenarioError> {
 /// The mechanism of each fractured strut of `scn` that leaves one.
 fn fracture_mechanisms(scn: &Scenario) -> Result<Vec<Mechanism>, ScenarioError> {
     let mut found = Vec::new();
-    for (i, f) in scn.failures.iter().enumerate().filter(|(_, f)| f.kind == FailureKind::Fractured) {
+    for (i, f) in scn.failures.iter().enumerate().filter(|(_, f)| f.kind.is_fracture()) {
         // Massless struts, as the fault-aware controller's reconfiguration table: the
         // struts' mass moves the mechanism by under 1 %.
         let m = mechanism(&scn.config, StrutModel::Massless, f.strut).map_err(|e| {

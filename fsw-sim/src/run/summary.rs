@@ -23,10 +23,23 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub struct FailureRecord {
     /// Strut id.
     pub strut: u8,
-    /// `fractured` or `stuck` (`vip_model::FailureKind::name`).
+    /// The kind (`vip_model::FailureKind::name`).
     pub kind: String,
     /// Onset, s.
     pub at: f64,
+    /// The share lost (stiffness-loss, damping-loss only; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fraction: Option<f64>,
+    /// The ramp of the loss, s (only where the scenario gives one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_s: Option<f64>,
+}
+
+impl FailureRecord {
+    /// The record of a scheduled failure.
+    pub fn of(f: &vip_model::Failure) -> Self {
+        Self { strut: f.strut, kind: f.kind.name().to_string(), at: f.at_s, fraction: f.fraction, ramp_s: f.ramp_s }
+    }
 }
 
 /// `summary.json`. The field order is the key order of the file.
@@ -108,11 +121,23 @@ pub(crate) fn lost_axes_note(f: &FaultFigures) -> String {
     )
 }
 
+/// `strut 1 fractured at 0 s`, `strut 2 stiffness-loss 0.5 over 10 s at 20 s`.
+fn failure_words(f: &vip_model::Failure) -> String {
+    let mut what = format!("strut {} {}", f.strut, f.kind);
+    if let Some(x) = f.fraction {
+        what += &format!(" {x}");
+    }
+    if let Some(r) = f.ramp_s {
+        what += &format!(" over {r} s");
+    }
+    format!("{what} at {} s", f.at_s)
+}
+
 pub(crate) fn verdict(f: &Figures, error: Option<&str>, failures: &[vip_model::Failure]) -> String {
     let what = if failures.is_empty() {
         "nominal platform".to_string()
     } else {
-        failures.iter().map(|f| format!("strut {} {} at {} s", f.strut, f.kind, f.at_s)).collect::<Vec<_>>().join(", ")
+        failures.iter().map(failure_words).collect::<Vec<_>>().join(", ")
     };
     if let Some(e) = error {
         return format!("{what}: the run stopped early ({e}); the attitude is not stabilised.");
@@ -144,7 +169,10 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
         strut_model: "massless".into(),
         controller: "baseline".into(),
         seed: 3,
-        failures: vec![FailureRecord { strut: 2, kind: "fractured".into(), at: 20.0 }],
+        failures: vec![
+            FailureRecord { strut: 2, kind: "fractured".into(), at: 20.0, fraction: None, ramp_s: None },
+            FailureRecord { strut: 3, kind: "stiffness-loss".into(), at: 20.0, fraction: Some(0.5), ramp_s: Some(10.0) },
+        ],
         figures: Figures {
             stable: false,
             settling_time_s: None,
@@ -153,6 +181,8 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
             rate_jitter_rms_rad_s: 1e-6,
             rotor_band_torque_rms_nm: 0.5,
             max_bus_disturbance_torque_nm: 0.25,
+            final_attitude_error_deg: 0.75,
+            max_platform_rotation_deg: f64::NAN,
         },
         sim_time_s: 12.5,
         wall_time_s: 0.1,
@@ -184,6 +214,8 @@ mod tests {
         let s = sample(f64::NAN);
         let text = serde_json::to_string_pretty(&s).unwrap();
         assert!(text.contains("\"pointing_error_rms_deg\": null") && !text.contains("realtime"), "{text}");
+        // Absent fraction and ramp are left out: a fracture's record keeps its three keys.
+        assert!(text.contains("\"at\": 20.0\n    },") && text.contains("\"ramp_s\": 10.0"), "{text}");
         let back: Summary = serde_json::from_str(&text).unwrap();
         assert!(back.figures.pointing_error_rms_deg.is_nan() && back.figures.pointing_error_max_deg.is_nan());
         assert!(back.faults.controllable_pointing_error_rms_deg.is_nan());

@@ -22,8 +22,10 @@
 //! dither = 0.25               # N, strut monitor's actuator dither (default 0.25; 0: off)
 //! [[failures]]                # zero or more
 //! strut = 1
-//! kind = "fractured"          # or "stuck"
-//! at = 20.0
+//! kind = "fractured"          # fractured (eq. 2), fractured-captive, stuck, actuator-lost,
+//! at = 20.0                   #   stiffness-loss, damping-loss
+//! # fraction = 0.5            # the share lost: stiffness-loss and damping-loss only (required)
+//! # ramp_s = 10.0             # optional linear ramp of the loss from `at`, s (degradations only)
 //! ```
 //!
 //! - `initial.attitude_error_deg` is a rotation vector about the bus axes (deg): the
@@ -42,9 +44,11 @@
 //!   `fault-aware`; `[fault_aware]` only with the fault-aware controller, its `dither`
 //!   finite, `>= 0` and within every strut's actuator force limit;
 //! - `slew.at` in `[0, duration)`;
-//! - each failure: a strut of the configuration (1 to n), kind `fractured` or
-//!   `stuck`, time in `[0, duration]`, at most one failure per strut (the checks of
-//!   [`FailureSchedule::add`]);
+//! - each failure: a strut of the configuration (1 to n), a kind of
+//!   [`vip_model::FailureKind::NAMES`], time in `[0, duration]`, at most one failure
+//!   per strut; `fraction` in `(0, 1]` required for `stiffness-loss` and
+//!   `damping-loss` and refused for the other kinds, `ramp_s` finite and `>= 0`, for
+//!   those two kinds only (the checks of [`FailureSchedule::add`]);
 //! - `step` a whole division of the flight software's base tick `1 / fdi_rate_hz`
 //!   (the flight software runs every k plant steps);
 //! - `output_rate` a whole division of the step rate `1 / step`.

@@ -70,6 +70,8 @@ struct FileFailure {
     strut: i64,
     kind: String,
     at: f64,
+    fraction: Option<f64>,
+    ramp_s: Option<f64>,
 }
 
 // ---------------------------------------------------------------------------
@@ -146,6 +148,12 @@ fn numbers(doc: &Doc<'_>, file: &FileScenario) -> Result<f64, ScenarioError> {
     }
     for (i, f) in file.failures.iter().enumerate() {
         doc.finite(&[key("failures"), Seg::Index(i), key("at")], f.at)?;
+        if let Some(x) = f.fraction {
+            doc.finite(&[key("failures"), Seg::Index(i), key("fraction")], x)?;
+        }
+        if let Some(x) = f.ramp_s {
+            doc.finite(&[key("failures"), Seg::Index(i), key("ramp_s")], x)?;
+        }
     }
     if file.duration <= 0.0 {
         return Err(doc.invalid(&[key("duration")], "", "the run length must be positive (s)"));
@@ -198,7 +206,11 @@ fn failure_kinds(doc: &Doc<'_>, file: &FileScenario) -> Result<Vec<FailureKind>,
     let mut kinds = Vec::with_capacity(file.failures.len());
     for (i, f) in file.failures.iter().enumerate() {
         let kind = FailureKind::parse(&f.kind).ok_or_else(|| {
-            doc.invalid(&[key("failures"), Seg::Index(i), key("kind")], "", "unknown failure kind (expected \"fractured\" or \"stuck\")")
+            doc.invalid(
+                &[key("failures"), Seg::Index(i), key("kind")],
+                "",
+                format!("unknown failure kind (expected {})", FailureKind::NAMES),
+            )
         })?;
         if f.at > file.duration {
             return Err(doc.invalid(
@@ -245,7 +257,8 @@ fn failures(doc: &Doc<'_>, file: &FileScenario, kinds: Vec<FailureKind>, n_strut
         let Ok(strut) = u8::try_from(f.strut) else {
             return Err(doc.invalid(&strut_key, "", format!("strut {} does not exist: the platform has struts 1 to {n_struts}", f.strut)));
         };
-        let failure = Failure { strut, kind, at_s: f.at };
+        let failure = Failure { strut, kind, at_s: f.at, fraction: f.fraction, ramp_s: f.ramp_s };
+        let at = |k: &str| [key("failures"), Seg::Index(i), key(k)];
         schedule.add(failure, n_struts).map_err(|e| match e {
             FailureError::UnknownStrut { .. } => doc.invalid(&strut_key, "", e.to_string()),
             FailureError::AlreadyScheduled { .. } => {
@@ -255,6 +268,10 @@ fn failures(doc: &Doc<'_>, file: &FileScenario, kinds: Vec<FailureKind>, n_strut
             FailureError::BadOnset { .. } => {
                 doc.invalid(&[key("failures"), Seg::Index(i), key("at")], "", format!("{e} (s from the start of the run)"))
             }
+            FailureError::MissingFraction { .. } => doc.invalid(&at("fraction"), "(absent)", e.to_string()),
+            FailureError::NotTaken { what, .. } => doc.invalid(&at(what), "", e.to_string()),
+            FailureError::BadFraction { .. } => doc.invalid(&at("fraction"), "", e.to_string()),
+            FailureError::BadRamp { .. } => doc.invalid(&at("ramp_s"), "", e.to_string()),
         })?;
         failures.push(failure);
     }
