@@ -152,6 +152,33 @@ fn every_shipped_scenario_loads() {
     }
 }
 
+/// Every file in `scenarios/` loads on the path `fsw-sim run` takes (`prepare::load`:
+/// the reader, the step limits, the mechanisms) and runs its first 2 s; the issue 11
+/// scenarios say what they should.
+#[test]
+fn every_shipped_scenario_loads_and_runs() {
+    let mut names: Vec<_> = std::fs::read_dir(workspace_root().join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 20, "{names:?}");
+    for path in &names {
+        let prepared = prepare::load(path).unwrap_or_else(|e| panic!("{e}"));
+        let mut scn = prepared.into_scenario();
+        scn.duration_s = 2.0;
+        let s = fsw_sim::run::run(&fsw_sim::run::Prepared::new(scn).unwrap(), None, |_| {}).unwrap().summary;
+        assert!(s.complete && s.figures.pointing_error_rms_deg.is_finite(), "{}: {:?}", path.display(), s.error);
+    }
+    let kind = |name: &str| load_scenario(&scenario_path(name)).unwrap_or_else(|e| panic!("{e}")).failures;
+    assert_eq!(kind("fractured-eq2-hold.toml")[0].kind, FailureKind::Fractured);
+    assert_eq!(kind("fractured-captive-hold.toml")[0].kind, FailureKind::FracturedCaptive);
+    assert_eq!(kind("fractured-captive-strut-1.toml")[0].kind, FailureKind::FracturedCaptive);
+    let d = kind("stiffness-loss-strut-1.toml")[0];
+    assert_eq!((d.strut, d.kind, d.at_s, d.fraction, d.ramp_s), (1, FailureKind::StiffnessLoss, 20.0, Some(0.5), Some(10.0)));
+}
+
 #[test]
 fn config_is_resolved_against_the_scenario_file() {
     // The nominal text with its relative `config` pointing to the copy next to it.
@@ -317,7 +344,61 @@ fn unknown_strut() {
 #[test]
 fn unknown_failure_kind() {
     let text = with_failures(&[("1", "\"broken\"", "20.0")]);
-    message("unknown_kind", &text, &["failures[0].kind = \"broken\"", "unknown failure kind", "\"fractured\" or \"stuck\""]);
+    message(
+        "unknown_kind",
+        &text,
+        &[
+            "failures[0].kind = \"broken\"",
+            "unknown failure kind",
+            "fractured, fractured-captive, stuck, actuator-lost, stiffness-loss or damping-loss",
+        ],
+    );
+}
+
+/// The nominal scenario with one failure of strut 1 at 20 s and the extra lines `extra`.
+fn with_failure_lines(kind: &str, extra: &str) -> String {
+    format!("{}\n[[failures]]\nstrut = 1\nkind = \"{kind}\"\nat = 20.0\n{extra}", nominal())
+}
+
+/// `line L, column C` (1-based) of the value of `key` in the last `[[failures]]` table
+/// of `text`, as the messages write it.
+fn value_place(text: &str, key: &str) -> String {
+    let last = text.rfind("[[failures]]").unwrap_or(0);
+    let at = last + text[last..].find(&format!("{key} = ")).unwrap_or_else(|| panic!("no {key}")) + key.len() + 3;
+    let line = text[..at].matches('\n').count() + 1;
+    let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    format!("line {line}, column {column}")
+}
+
+#[test]
+fn degradation_fraction_and_ramp() {
+    // Accepted: both degradations with a fraction, with and without a ramp.
+    for (kind, extra) in [("stiffness-loss", "fraction = 0.5\nramp_s = 10.0\n"), ("damping-loss", "fraction = 1.0\n")] {
+        let s = load_scenario(&write_scenario(&format!("ok_{kind}"), &with_failure_lines(kind, extra))).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.failures[0].kind, FailureKind::parse(kind).unwrap());
+        assert!(s.failures[0].fraction.is_some());
+    }
+    for (name, kind, extra, parts) in [
+        ("no_fraction", "stiffness-loss", "ramp_s = 2.0\n", vec!["failures[0].fraction = (absent)", "stiffness-loss needs a fraction"]),
+        ("zero_fraction", "damping-loss", "fraction = 0.0\n", vec!["failures[0].fraction = 0.0", "0 < fraction <= 1"]),
+        ("big_fraction", "stiffness-loss", "fraction = 1.5\n", vec!["failures[0].fraction = 1.5", "0 < fraction <= 1"]),
+        ("nan_fraction", "stiffness-loss", "fraction = nan\n", vec!["failures[0].fraction = nan", "finite"]),
+        ("negative_ramp", "damping-loss", "fraction = 0.5\nramp_s = -1.0\n", vec!["failures[0].ramp_s = -1.0", "finite and not negative"]),
+        ("inf_ramp", "damping-loss", "fraction = 0.5\nramp_s = inf\n", vec!["failures[0].ramp_s = inf", "finite"]),
+        ("stuck_fraction", "stuck", "fraction = 0.5\n", vec!["failures[0].fraction = 0.5", "stuck takes no fraction"]),
+        ("fractured_ramp", "fractured", "ramp_s = 3.0\n", vec!["failures[0].ramp_s = 3.0", "fractured takes no ramp_s"]),
+        ("lost_fraction", "actuator-lost", "fraction = 0.2\n", vec!["failures[0].fraction = 0.2", "actuator-lost takes no fraction"]),
+        ("fraction_text", "stiffness-loss", "fraction = \"half\"\n", vec!["fraction", "invalid type"]),
+    ] {
+        let text = with_failure_lines(kind, extra);
+        let m = message(name, &text, &parts);
+        // A key in the file is placed by its line and column.
+        let key = if parts[0].contains("ramp_s") { "ramp_s" } else { "fraction" };
+        if !parts[0].contains("(absent)") && name != "fraction_text" {
+            let at = value_place(&text, key);
+            assert!(m.contains(&at), "{name}: not at {at}:\n{m}");
+        }
+    }
 }
 
 #[test]

@@ -80,16 +80,24 @@ fn val_every_single_failure_is_handled() {
 }
 
 /// The baseline in the fractured slew scenario (strut 1 fractures at 5 s, during the
-/// initial transient), for comparison: it rides the end stops (the contacts are what
-/// hold its attitude, `docs/analysis.md`); the fault-aware controller never touches them
-/// after its detection, and pays with the drift about the lost axis that the momentum
-/// at the failure leaves (`docs/fault-aware.md`): the controllable axes still hold.
+/// initial transient), for comparison: with a captive fracture (`fractured-captive`, the
+/// broken strut's stops kept) it rides the end stops (the contacts are what hold its
+/// attitude, `docs/analysis.md`); with the paper's fracture (the scenario as shipped, no
+/// stops) it does not stabilise the attitude at all. The fault-aware controller never
+/// touches the stops after its detection, and pays with the drift about the lost axis
+/// that the momentum at the failure leaves (`docs/fault-aware.md`): the controllable
+/// axes still hold.
 #[test]
 fn val_baseline_rides_the_end_stops_fault_aware_does_not() {
     let base = scenario("fractured-strut-1-slew.toml");
     let mut aware = base.clone();
     aware.controller = ControllerKind::FaultAware;
-    let baseline = run::run(&Prepared::new(base.clone()).unwrap(), None, |_| {}).unwrap().summary;
+    let paper = run::run(&Prepared::new(base.clone()).unwrap(), None, |_| {}).unwrap().summary;
+    assert!(!paper.figures.stable, "the baseline with the paper's fracture: {}", paper.verdict);
+    let mut captive = base.clone();
+    captive.failures[0].kind = FailureKind::FracturedCaptive;
+    let baseline = run::run(&Prepared::new(captive).unwrap(), None, |_| {}).unwrap().summary;
+    assert!(baseline.figures.stable, "the baseline on the captive strut's stops: {}", baseline.verdict);
     let aware = run::run(&Prepared::new(aware.clone()).unwrap(), None, |_| {}).unwrap().summary;
     println!(
         "baseline contacts {:?}, fault-aware {:?}, fault-aware controllable pointing {:.5} deg, lost axis max {:.3} deg",

@@ -143,8 +143,9 @@ pub struct MarginResult {
     /// The verdict: what the nonlinear plant does.
     pub stable: bool,
     /// `linear` (the platform stays within its stroke), `end-stop` (the response needs
-    /// more travel than the stroke: a fractured strut reaches its end stops) or
-    /// `beyond-linear` (the stops lie beyond the linear model's range of travel).
+    /// more travel than the stroke: a captive fractured strut reaches its end stops),
+    /// `beyond-linear` (the stops lie beyond the linear model's range of travel) or
+    /// `unbounded` (a fractured strut of eq. 2 leaves a mechanism nothing bounds).
     pub regime: &'static str,
     /// Margins of the regime of the verdict.
     pub axes: Vec<AxisMargins>,
@@ -424,7 +425,7 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
     let unbounded = !free.is_empty() && linear.zero_poles > 0;
     if unbounded {
         notes.push(format!(
-            "fractured strut(s) {free:?} (eq. 2) keep no travel stops: nothing bounds the mechanism, and the attitude is not stabilised"
+            "fractured strut(s) {free:?} (eq. 2) keep no travel stops: nothing of the broken strut bounds the mechanism, and the loop does not stabilise the attitude; where the platform comes to rest (on the healthy struts' stops, far from the reference) is beyond the linear model"
         ));
     }
     let linear_ok = linear.unstable_poles == 0
@@ -454,7 +455,7 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
         if !beyond.is_empty() {
             notes.push("a healthy strut reaches its end stop in the linear response: the linear verdict is optimistic".to_string());
         }
-        (linear_ok, "linear", None)
+        (linear_ok, if unbounded { "unbounded" } else { "linear" }, None)
     };
     if linear.unstable_poles > 0 {
         notes.push(format!("{} closed-loop poles of the linear model in the right half-plane", linear.unstable_poles));
