@@ -69,10 +69,26 @@ fn bad_arguments_name_what_is_wrong() {
     assert!(e.contains("--fail fractured:9: strut 9 does not exist; the platform has struts 1 to 6"), "{e}");
     let e = refused(&["margins", "config/vip-reference.toml", "--fail", "melted:1"]);
     assert!(e.contains("unknown failure kind `melted`"), "{e}");
+    let e = refused(&["margins", "config/vip-reference.toml", "--fail", "stiffness-loss:1"]);
+    assert!(e.contains("stiffness-loss needs the share lost, e.g. stiffness-loss:1:0.5"), "{e}");
+    let e = refused(&["modes", "config/vip-reference.toml", "--fail", "damping-loss:1:2"]);
+    assert!(e.contains("fraction 2 must be the share lost, 0 < fraction <= 1"), "{e}");
+    let e = refused(&["modes", "config/vip-reference.toml", "--fail", "stuck:1:0.5"]);
+    assert!(e.contains("stuck takes no fraction"), "{e}");
     let e = refused(&["bode", "config/vip-reference.toml", "--input", "torque-w", "--output", "bus-torque-x"]);
     assert!(e.contains("torque-w"), "{e}");
     let e = refused(&["bode", "config/vip-reference.toml", "--input", "torque-x", "--output", "bus-torque-x", "--from", "10", "--to", "1"]);
     assert!(e.contains("--from 10 --to 1: need 0 < from < to (Hz)"), "{e}");
+}
+
+#[test]
+fn modes_of_a_degraded_strut() {
+    let o = fsw_sim(&["modes", "config/vip-reference.toml", "--fail", "stiffness-loss:1:0.5", "--fail", "actuator-lost:2", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let text = v.to_string();
+    assert!(text.contains("\"kind\":\"stiffness-loss\"") && text.contains("\"fraction\":0.5"), "{text}");
+    assert!(text.contains("\"kind\":\"actuator-lost\""), "{text}");
 }
 
 #[test]

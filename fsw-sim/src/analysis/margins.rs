@@ -453,7 +453,7 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
         (ok, "end-stop", Some(e))
     } else {
         if !beyond.is_empty() {
-            notes.push("a healthy strut reaches its end stop in the linear response: the linear verdict is optimistic".to_string());
+            notes.push("a strut with its force law (healthy or degraded) reaches its end stop in the linear response: the linear verdict is optimistic".to_string());
         }
         (linear_ok, if unbounded { "unbounded" } else { "linear" }, None)
     };

@@ -56,8 +56,10 @@ pub struct ModelArgs {
     /// The configuration and strut model.
     #[command(flatten)]
     pub base: ConfigArgs,
-    /// A failed strut, KIND:STRUT with KIND `fractured` or `stuck` (repeatable).
-    #[arg(long = "fail", value_name = "KIND:STRUT")]
+    /// A failed strut, `KIND:STRUT[:FRACTION]` (repeatable): KIND `fractured` (eq. 2),
+    /// `fractured-captive`, `stuck`, `actuator-lost`, or `stiffness-loss` / `damping-loss`
+    /// with the FRACTION lost (0 < FRACTION <= 1), e.g. `stiffness-loss:2:0.5`.
+    #[arg(long = "fail", value_name = "KIND:STRUT[:FRACTION]")]
     pub fail: Vec<FailureSpec>,
 }
 
