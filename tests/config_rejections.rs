@@ -389,6 +389,7 @@ fn optional_keys_take_their_derived_defaults() {
         actuator_force_limit_n: 1.0e5 * 0.01,
         end_stop_stiffness_n_m: 1.0e7,
         end_stop_damping_n_s_m: 2000.0,
+        joint_limits: vip_model::config::JointLimits::NONE,
     };
     assert_eq!(expected.actuator_force_limit_n, 1.0e5 * 0.01);
     assert_eq!(expected.end_stop_stiffness_n_m, 1.0e7);
@@ -444,4 +445,70 @@ fn project_copies_match_shared_reference() {
 fn strut_dimension_longer_than_strut() {
     let text = replace_once(REFERENCE, "id = 2\nq = [", "id = 2\nupper_length = 0.5\nq = [");
     message(&text, &["struts[1].upper_length = 0.5", "must be shorter than the strut's natural length"]);
+}
+
+// ---------------------------------------------------------------------------
+// Joint limits and clearance (optional keys)
+// ---------------------------------------------------------------------------
+
+const LIMITS: &str = include_str!("../config/vip-reference-limits.toml");
+
+#[test]
+fn limits_variant_loads_with_its_defaults() {
+    let path = workspace_root().join("config").join("vip-reference-limits.toml");
+    let cfg = load_config(&path).unwrap_or_else(|e| panic!("{e}"));
+    for s in &cfg.struts {
+        let j = &s.params.joint_limits;
+        assert_eq!((j.universal_rad, j.spherical_rad), (Some(0.2618), Some(0.3491)));
+        // The defaults: end-stop stiffness/damping times l0^2 / 2.
+        let l0 = cfg.natural_length_m(s);
+        assert!((j.stiffness_nm_rad - 0.5 * 1e7 * l0 * l0).abs() < 1e-6, "{}", j.stiffness_nm_rad);
+        assert!((j.damping_nms_rad - 0.5 * 2e3 * l0 * l0).abs() < 1e-9, "{}", j.damping_nms_rad);
+    }
+    let Some(c) = cfg.up.clearance else { panic!("no clearance") };
+    assert_eq!((c.gap_m, c.points), (0.005, 12));
+    assert!((c.radius_m - 0.2).abs() < 1e-5, "{}", c.radius_m);
+    assert!((c.stiffness_n_m - 6e7 / 12.0).abs() < 1e-6 && (c.damping_n_s_m - 1.2e4 / 12.0).abs() < 1e-9);
+    // And the references have none.
+    let r = parse_config(REFERENCE, ORIGIN).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.up.clearance.is_none() && r.struts.iter().all(|s| !s.params.joint_limits.any()));
+}
+
+#[test]
+fn joint_limit_not_a_cone_angle() {
+    let text = replace_once(LIMITS, "universal_joint_limit = 0.2618 ", "universal_joint_limit = 1.6 ");
+    let e = rejected(&text);
+    assert_eq!(e.key().as_deref(), Some("strut.universal_joint_limit"));
+    message(&text, &["strut.universal_joint_limit = 1.6:", "strictly between 0 and pi/2"]);
+
+    let text = replace_once(LIMITS, "id = 2\nq = [", "id = 2\nspherical_joint_limit = -0.1\nq = [");
+    let e = rejected(&text);
+    assert_eq!(e.key().as_deref(), Some("struts[1].spherical_joint_limit"));
+    message(&text, &["struts[1].spherical_joint_limit = -0.1:", "must be greater than zero", "[[struts]] entry with id = 2"]);
+
+    let text = replace_once(LIMITS, "id = 4\nq = [", "id = 4\njoint_limit_damping = nan\nq = [");
+    message(&text, &["struts[3].joint_limit_damping = NaN:", "finite"]);
+}
+
+#[test]
+fn joint_limit_contact_without_a_limit() {
+    let text = replace_once(REFERENCE, "id = 5\nq = [", "id = 5\njoint_limit_stiffness = 100.0\nq = [");
+    message(&text, &["struts[4].joint_limit_stiffness = 100:", "no effect without universal_joint_limit or spherical_joint_limit"]);
+}
+
+#[test]
+fn clearance_keys_refused() {
+    let text = replace_once(LIMITS, "clearance = 0.005 ", "clearance = 0.0 ");
+    message(&text, &["up_platform.clearance = 0:", "must be greater than zero"]);
+    let text = replace_once(LIMITS, "clearance = 0.005 ", "clearance = 0.005\nclearance_points = 2\n");
+    message(&text, &["up_platform.clearance_points = 2:", "from 3 to 32"]);
+    let text = replace_once(LIMITS, "clearance = 0.005 ", "clearance = 0.005\nclearance_radius = -0.2\n");
+    message(&text, &["up_platform.clearance_radius = -0.2:", "must be greater than zero"]);
+    let text = replace_once(REFERENCE, "position = [0.0, 0.0, 1.15]", "position = [0.0, 0.0, 1.15]\nclearance_stiffness = 1e6");
+    message(&text, &["up_platform.clearance_stiffness = 1000000:", "no effect without clearance"]);
+    // A negative count is a schema error, located.
+    let text = replace_once(LIMITS, "clearance = 0.005 ", "clearance = 0.005\nclearance_points = -3\n");
+    let e = rejected(&text);
+    assert!(matches!(e, ConfigFileError::Schema(_)), "{e}");
+    message(&text, &["clearance_points", "line"]);
 }

@@ -115,6 +115,7 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             lost_axis_error_max_deg: 0.0,
         },
         realtime: None,
+        contacts: None,
     }
 }
 

@@ -37,6 +37,8 @@ pub struct UpPlatformConfig {
     pub body: RigidBodyConfig,
     /// Its centre of mass in the bus frame at the reference pose, m.
     pub position_bus_m: Vector3<f64>,
+    /// The clearance to the bus, if modelled.
+    pub clearance: Option<ClearanceConfig>,
 }
 
 /// Parameters of one strut (shared defaults, overridable per strut).
@@ -66,6 +68,60 @@ pub struct StrutParams {
     pub end_stop_stiffness_n_m: f64,
     /// Contact damping of the end stops, N s/m.
     pub end_stop_damping_n_s_m: f64,
+    /// Angular limits of the strut's two joints ([`JointLimits::NONE`]: none).
+    pub joint_limits: JointLimits,
+}
+
+/// Angular limits of a strut's joints: each joint's cone half-angle about its neutral
+/// axis (the strut direction at the reference pose, fixed in the body the joint is
+/// mounted on), and the stiff, damped contact beyond it (see `crate::contact`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Cone half-angle of the universal (down) joint, rad, in (0, pi/2); `None`: free.
+    pub universal_rad: Option<f64>,
+    /// Cone half-angle of the spherical (up) joint, rad, in (0, pi/2); `None`: free.
+    pub spherical_rad: Option<f64>,
+    /// Contact stiffness beyond a limit, N m/rad.
+    pub stiffness_nm_rad: f64,
+    /// Contact damping beyond a limit, N m s/rad.
+    pub damping_nms_rad: f64,
+}
+
+impl JointLimits {
+    /// No joint limits.
+    pub const NONE: Self = Self { universal_rad: None, spherical_rad: None, stiffness_nm_rad: 0.0, damping_nms_rad: 0.0 };
+
+    /// True if either joint is limited.
+    pub fn any(&self) -> bool {
+        self.universal_rad.is_some() || self.spherical_rad.is_some()
+    }
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+/// Most contact points of the up-platform-to-bus clearance.
+pub const MAX_CLEARANCE_POINTS: usize = 32;
+
+/// The clearance between the up platform and the bus (see `crate::contact`): `points`
+/// points evenly spaced on a circle of `radius_m` about the up frame's z axis, in the
+/// plane of the spherical joints (their mean z), each `gap_m` above a plane fixed in
+/// the bus, normal to the bus's +z, at the reference pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClearanceConfig {
+    /// Gap at the reference pose, m.
+    pub gap_m: f64,
+    /// Radius of the circle of contact points, m.
+    pub radius_m: f64,
+    /// Number of contact points, 3..=[`MAX_CLEARANCE_POINTS`].
+    pub points: usize,
+    /// Contact stiffness of each point, N/m.
+    pub stiffness_n_m: f64,
+    /// Contact damping of each point, N s/m.
+    pub damping_n_s_m: f64,
 }
 
 impl StrutParams {
@@ -86,6 +142,22 @@ impl StrutParams {
     /// damping ratio on the ten-times-faster contact mode, N s/m.
     pub fn default_end_stop_damping_n_s_m(&self) -> f64 {
         10.0 * self.damping_n_s_m
+    }
+
+    /// Default of the optional `joint_limit_stiffness` for a strut of natural length
+    /// `l0`: `end_stop_stiffness l0^2 / 2`, N m/rad. A joint contact torque `T` is
+    /// carried as a transverse force `T / l0` at the joint, whose transverse
+    /// displacement is `l0 dtheta`: both joints of a strut in contact together are then
+    /// as stiff, transversally at the joint, as its end stop axially, so the contact
+    /// frequency (and the step it needs) is the end stop's.
+    pub fn default_joint_limit_stiffness_nm_rad(&self, natural_length_m: f64) -> f64 {
+        0.5 * self.end_stop_stiffness_n_m * natural_length_m * natural_length_m
+    }
+
+    /// Default of the optional `joint_limit_damping`: `end_stop_damping l0^2 / 2`, the
+    /// end stop's damping ratio on the joint contact, N m s/rad.
+    pub fn default_joint_limit_damping_nms_rad(&self, natural_length_m: f64) -> f64 {
+        0.5 * self.end_stop_damping_n_s_m * natural_length_m * natural_length_m
     }
 }
 
@@ -308,6 +380,20 @@ pub enum Reason {
         /// The faster rate, Hz.
         base_hz: f64,
     },
+    /// A cone half-angle not strictly between 0 and pi/2.
+    NotAConeAngle,
+    /// A key that has no effect without another one.
+    Requires {
+        /// The key (or keys) it needs.
+        key: &'static str,
+    },
+    /// A count outside its range.
+    CountOutOfRange {
+        /// Least accepted.
+        min: usize,
+        /// Most accepted.
+        max: usize,
+    },
 }
 
 impl fmt::Display for Reason {
@@ -348,6 +434,9 @@ impl fmt::Display for Reason {
             Reason::NotADivisorOf { base_hz } => {
                 write!(f, "must divide the {base_hz} Hz base rate a whole number of times")
             }
+            Reason::NotAConeAngle => write!(f, "a cone half-angle must lie strictly between 0 and pi/2 rad"),
+            Reason::Requires { key } => write!(f, "has no effect without {key}"),
+            Reason::CountOutOfRange { min, max } => write!(f, "must be a whole number from {min} to {max}"),
         }
     }
 }
@@ -471,7 +560,45 @@ fn check_strut_params(index: Option<usize>, p: &StrutParams) -> Result<(), Confi
     check_scalar(t, index, "actuator_force_limit", p.actuator_force_limit_n, Sign::NonNegative)?;
     check_scalar(t, index, "end_stop_stiffness", p.end_stop_stiffness_n_m, Sign::Positive)?;
     check_scalar(t, index, "end_stop_damping", p.end_stop_damping_n_s_m, Sign::NonNegative)?;
+    check_joint_limits(t, index, &p.joint_limits)
+}
+
+/// The joint limits of a strut: angles in (0, pi/2), the contact's stiffness and
+/// damping only when some joint is limited.
+fn check_joint_limits(t: &'static str, index: Option<usize>, j: &JointLimits) -> Result<(), ConfigError> {
+    for (name, angle) in [("universal_joint_limit", j.universal_rad), ("spherical_joint_limit", j.spherical_rad)] {
+        if let Some(a) = angle {
+            check_scalar(t, index, name, a, Sign::Positive)?;
+            if a >= core::f64::consts::FRAC_PI_2 {
+                return Err(err(t, index, name, Value::Scalar(a), Reason::NotAConeAngle));
+            }
+        }
+    }
+    if j.any() {
+        check_scalar(t, index, "joint_limit_stiffness", j.stiffness_nm_rad, Sign::Positive)?;
+        check_scalar(t, index, "joint_limit_damping", j.damping_nms_rad, Sign::NonNegative)?;
+        return Ok(());
+    }
+    let needs = Reason::Requires { key: "universal_joint_limit or spherical_joint_limit" };
+    for (name, x) in [("joint_limit_stiffness", j.stiffness_nm_rad), ("joint_limit_damping", j.damping_nms_rad)] {
+        if x != 0.0 {
+            return Err(err(t, index, name, Value::Scalar(x), needs));
+        }
+    }
     Ok(())
+}
+
+/// The up-platform-to-bus clearance's keys.
+fn check_clearance(c: &ClearanceConfig) -> Result<(), ConfigError> {
+    let t = "up_platform";
+    check_scalar(t, None, "clearance", c.gap_m, Sign::Positive)?;
+    check_scalar(t, None, "clearance_radius", c.radius_m, Sign::Positive)?;
+    if !(3..=MAX_CLEARANCE_POINTS).contains(&c.points) {
+        let v = Value::Integer(i64::try_from(c.points).unwrap_or(i64::MAX));
+        return Err(err(t, None, "clearance_points", v, Reason::CountOutOfRange { min: 3, max: MAX_CLEARANCE_POINTS }));
+    }
+    check_scalar(t, None, "clearance_stiffness", c.stiffness_n_m, Sign::Positive)?;
+    check_scalar(t, None, "clearance_damping", c.damping_n_s_m, Sign::NonNegative)
 }
 
 fn check_ids(table: &'static str, ids: impl Iterator<Item = u8> + Clone, n: usize) -> Result<(), ConfigError> {
@@ -509,6 +636,27 @@ impl VipConfig {
         (self.up.position_bus_m + s.p_up_m - s.q_bus_m).norm()
     }
 
+    /// Default of the optional `clearance_radius`: the largest distance of a spherical
+    /// joint from the up frame's z axis (the rim through the joints), m.
+    pub fn default_clearance_radius_m(&self) -> f64 {
+        self.struts.iter().map(|s| libm::hypot(s.p_up_m.x, s.p_up_m.y)).fold(0.0, f64::max)
+    }
+
+    /// Default of the optional `clearance_stiffness` for `points` contact points: the
+    /// struts' end-stop stiffnesses summed and shared among the points, N/m. With every
+    /// point in contact (the platform pushed straight onto the bus) the contact is as
+    /// stiff as all end stops together, so its frequency is the end stop's
+    /// `sqrt(k_stop n / m_up)` and the step that resolves the end stops resolves it.
+    pub fn default_clearance_stiffness_n_m(&self, points: usize) -> f64 {
+        self.struts.iter().map(|s| s.params.end_stop_stiffness_n_m).sum::<f64>() / points.max(1) as f64
+    }
+
+    /// Default of the optional `clearance_damping`: the end stops' damping shared the
+    /// same way (the end stops' damping ratio), N s/m.
+    pub fn default_clearance_damping_n_s_m(&self, points: usize) -> f64 {
+        self.struts.iter().map(|s| s.params.end_stop_damping_n_s_m).sum::<f64>() / points.max(1) as f64
+    }
+
     /// Sorts the struts and CMGs by id (after validation they run 1..=n).
     pub fn sort_by_id(&mut self) {
         self.struts.sort_unstable_by_key(|s| s.id);
@@ -536,6 +684,9 @@ impl VipConfig {
         check_body("bus", &self.bus)?;
         check_body("up_platform", &self.up.body)?;
         check_vector("up_platform", None, "position", &self.up.position_bus_m)?;
+        if let Some(c) = &self.up.clearance {
+            check_clearance(c)?;
+        }
 
         let n = self.struts.len();
         if !(MIN_STRUTS..=MAX_STRUTS).contains(&n) {

@@ -22,6 +22,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::config::VipConfig;
 use crate::constraint::{self, Baumgarte, ConstraintError, ConstraintRow, Rows};
 use crate::consts::MAX_STRUTS;
+use crate::contact::{ContactModel, ContactReport};
 use crate::failure::StrutStatus;
 use crate::kinematics::{BodyFrame, StrutKinematics, mul3, row_along, strut_kinematics, tr_mul3};
 use crate::lanes::{self, X};
@@ -75,6 +76,8 @@ pub struct Evaluation {
     pub bus_force_n: Vector3<f64>,
     /// Torque the struts apply to the bus about its centre of mass, bus frame, N m.
     pub bus_torque_nm: Vector3<f64>,
+    /// The joint-limit and clearance contacts (all zero when none is modelled).
+    pub contacts: ContactReport,
 }
 
 /// Why the dynamics could not be evaluated.
@@ -130,6 +133,7 @@ pub struct PlantModel {
     pub baumgarte: Baumgarte,
     bodies: BodyInverse,
     lanes: lanes::StrutLanes,
+    contacts: ContactModel,
 }
 
 /// Adds `x` to rows `at..at+3`.
@@ -184,7 +188,13 @@ impl PlantModel {
                 inv_i_bus: inv(&cfg.bus.inertia_kg_m2),
             },
             lanes,
+            contacts: ContactModel::new(cfg),
         }
+    }
+
+    /// The joint limits and the clearance of the model.
+    pub fn contacts(&self) -> &ContactModel {
+        &self.contacts
     }
 
     /// Number of struts.
@@ -234,10 +244,19 @@ impl PlantModel {
         mass: Option<&mut StrutMassSums>,
         outs: Option<&mut [StrutOutput; MAX_STRUTS]>,
     ) -> GenVec {
-        let (f_up, m_up, f_bus, m_bus) = match &self.lanes {
+        let (mut f_up, mut m_up, mut f_bus, mut m_bus) = match &self.lanes {
             lanes::StrutLanes::Small(c) => self.strut_loads(c, up, bus, status, inputs, rows, mass, outs),
             lanes::StrutLanes::All(c) => self.strut_loads(c, up, bus, status, inputs, rows, mass, outs),
         };
+        // Joint limits and clearance (`crate::contact`): absent, nothing is added.
+        if self.contacts.is_active()
+            && let Some(c) = self.contacts.loads(up, bus, &self.struts, status)
+        {
+            f_up += c.force_up;
+            m_up += c.moment_up;
+            f_bus += c.force_bus;
+            m_bus += c.moment_bus;
+        }
         let mut q = GenVec::zeros();
         let gyro_up = up.omega_body.cross(&mul3(&self.inertia_up, &up.omega_body));
         let gyro_bus = bus.omega_body.cross(&mul3(&self.inertia_bus, &bus.omega_body));
@@ -460,7 +479,9 @@ impl PlantModel {
         let w = bus.omega_body;
         let bus_torque_nm = self.inertia_bus * alpha_bus + w.cross(&(self.inertia_bus * w)) - inputs.torque_bus_nm;
         let bus_force_n = bus.rotation.transpose() * (acc_bus * self.mass_bus_kg) - inputs.force_bus_n;
-        Ok(Evaluation { rate, accel, struts, n_struts: self.struts.len(), bus_force_n, bus_torque_nm })
+        let contacts =
+            if self.contacts.is_active() { self.contacts.report(&up, &bus, &self.struts, status) } else { ContactReport::default() };
+        Ok(Evaluation { rate, accel, struts, n_struts: self.struts.len(), bus_force_n, bus_torque_nm, contacts })
     }
 
     /// The plastic-impact velocity projection for the stuck struts of `status`.
@@ -493,7 +514,8 @@ impl PlantModel {
     }
 
     /// Total mechanical energy: kinetic energy of bodies and strut parts, strain
-    /// energy of the healthy struts and of the end stops (a fractured strut's too), J.
+    /// energy of the healthy struts and of the end stops (a fractured strut's too), and
+    /// of the joint-limit and clearance contacts, J.
     pub fn energy(&self, state: &PlantState, status: &[StrutStatus]) -> f64 {
         let up = BodyFrame::new(&state.up);
         let bus = BodyFrame::new(&state.bus);
@@ -512,6 +534,9 @@ impl PlantModel {
         }
         if self.strut_model == StrutModel::TwoPiece {
             self.for_each_part(&up, &bus, status, |m, _, c_rate| e += 0.5 * m * c_rate.norm_squared());
+        }
+        if self.contacts.is_active() {
+            e += self.contacts.energy(&up, &bus, &self.struts, status);
         }
         e
     }
@@ -618,6 +643,7 @@ mod tests {
             actuator_force_limit_n: 1e3,
             end_stop_stiffness_n_m: 1e7,
             end_stop_damping_n_s_m: 2e3,
+            joint_limits: JointLimits::NONE,
         };
         let qs = [
             (0.281908, 0.102606),
@@ -657,6 +683,7 @@ mod tests {
             up: UpPlatformConfig {
                 body: RigidBodyConfig { mass_kg: 60.0, inertia_kg_m2: Matrix3::from_diagonal(&v(2.4, 2.4, 3.6)) },
                 position_bus_m: v(0.0, 0.0, 1.15),
+                clearance: None,
             },
             struts,
             cmg: CmgClusterConfig {

@@ -26,6 +26,7 @@ pub mod cmg;
 pub mod config;
 pub mod constraint;
 pub mod consts;
+pub mod contact;
 pub mod dynamics;
 pub mod failure;
 pub mod integrator;

@@ -6,7 +6,15 @@
 //!   end-stop contact h <= 0.5 / w_stop            w_stop = sqrt(k_stop_max n_struts / m_up), rad/s
 //!   gimbal servo     h <= gimbal_time_constant / 5
 //!   rotor band       h <= 1 / (10 f_rotor_max)    f_rotor_max = max rotor_speed_rpm / 60, Hz
+//!   contacts         h <= 0.5 / w_contact         w_contact = max(w_joint, w_clear), rad/s (only if configured)
+//!                    w_joint = sqrt(max_i (k_u,i + k_s,i) / l0_i^2 * n_struts / m_up)   (joint limits)
+//!                    w_clear = sqrt(k_c N / m_up)                                       (clearance, N points)
 //! ```
+//! A joint-limit torque `T` reaches the platform as a transverse force `T / l0` at the joint,
+//! which moves `l0 dtheta`: a joint of stiffness `k_j` acts as a transverse spring
+//! `k_j / l0^2` there, the strut's two joints in parallel, every strut at once in the worst
+//! case, like the end stops. With the derived defaults both contacts are as fast as the end
+//! stops.
 //!
 //! The limits belong to the configuration and strut model (healthy struts, free bus);
 //! a run checks its scenario's step against them before it starts (`run::prepare`).
@@ -27,6 +35,8 @@ pub enum StepLimit {
     GimbalServo,
     /// The rotor band: `1 / (10 f_rotor_max)`, `f_rotor_max = max rotor_speed_rpm / 60`.
     RotorBand,
+    /// The joint-limit and clearance contacts: `0.5 / w_contact` (infinite without them).
+    Contacts,
 }
 
 impl StepLimit {
@@ -38,6 +48,7 @@ impl StepLimit {
             StepLimit::EndStop => "end-stop contact",
             StepLimit::GimbalServo => "gimbal servo",
             StepLimit::RotorBand => "rotor band",
+            StepLimit::Contacts => "joint-limit and clearance contact",
         }
     }
 
@@ -48,6 +59,9 @@ impl StepLimit {
             StepLimit::EndStop => "0.5 / w_stop, w_stop = sqrt(end_stop_stiffness_max * n_struts / m_up)",
             StepLimit::GimbalServo => "gimbal_time_constant / 5",
             StepLimit::RotorBand => "1 / (10 * f_rotor_max), f_rotor_max = max rotor_speed_rpm / 60",
+            StepLimit::Contacts => {
+                "0.5 / w_contact, w_contact = max(sqrt(max((k_u + k_s) / l0^2) * n_struts / m_up), sqrt(clearance_stiffness * clearance_points / m_up))"
+            }
         }
     }
 }
@@ -64,6 +78,26 @@ pub struct StepLimits {
     pub gimbal_time_constant_s: f64,
     /// Highest rotor frequency, Hz.
     pub f_rotor_max_hz: f64,
+    /// Joint-limit and clearance contact frequency, rad/s (0 without them).
+    pub w_contact_rad_s: f64,
+}
+
+/// The contact frequency `w_contact` of the module doc, rad/s (0 without contacts).
+fn contact_frequency(cfg: &VipConfig) -> f64 {
+    let n = cfg.n_struts() as f64;
+    let m = cfg.up.body.mass_kg;
+    let joint = cfg
+        .struts
+        .iter()
+        .map(|s| {
+            let j = &s.params.joint_limits;
+            let k = [j.universal_rad, j.spherical_rad].iter().filter(|a| a.is_some()).count() as f64 * j.stiffness_nm_rad;
+            let l0 = cfg.natural_length_m(s);
+            k / (l0 * l0)
+        })
+        .fold(0.0, f64::max);
+    let clear = cfg.up.clearance.map_or(0.0, |c| c.stiffness_n_m * c.points as f64);
+    (joint * n / m).sqrt().max((clear / m).sqrt())
 }
 
 impl StepLimits {
@@ -80,17 +114,19 @@ impl StepLimits {
             w_stop_rad_s: w_stop,
             gimbal_time_constant_s: cfg.cmg.gimbal_time_constant_s,
             f_rotor_max_hz: f_rotor,
+            w_contact_rad_s: contact_frequency(cfg),
         })
     }
 
     /// The step each limit allows, s, in the order of [`StepLimit`].
-    pub fn steps(&self) -> [(StepLimit, f64); 4] {
+    pub fn steps(&self) -> [(StepLimit, f64); 5] {
         let inv = |x: f64, k: f64| if x > 0.0 { k / x } else { f64::INFINITY };
         [
             (StepLimit::FlexibleModes, inv(self.w_mode_max_rad_s, 0.5)),
             (StepLimit::EndStop, inv(self.w_stop_rad_s, 0.5)),
             (StepLimit::GimbalServo, self.gimbal_time_constant_s / 5.0),
             (StepLimit::RotorBand, inv(10.0 * self.f_rotor_max_hz, 1.0)),
+            (StepLimit::Contacts, inv(self.w_contact_rad_s, 0.5)),
         ]
     }
 
@@ -101,6 +137,7 @@ impl StepLimits {
             StepLimit::EndStop => format!("w_stop = {:.3} rad/s", self.w_stop_rad_s),
             StepLimit::GimbalServo => format!("gimbal_time_constant = {} s", self.gimbal_time_constant_s),
             StepLimit::RotorBand => format!("f_rotor_max = {:.3} Hz", self.f_rotor_max_hz),
+            StepLimit::Contacts => format!("w_contact = {:.3} rad/s", self.w_contact_rad_s),
         }
     }
 

@@ -11,7 +11,15 @@
 //!   `[strut]`: absent means 0.0, which the `StrutParams::default_*` functions
 //!   replaces by a value derived from the required keys;
 //! - in a `[[struts]]` entry, any key of `[strut]`: it overrides the shared value
-//!   for that strut only (the derived defaults then follow the strut's own values).
+//!   for that strut only (the derived defaults then follow the strut's own values);
+//! - the joint limits, in `[strut]` or a `[[struts]]` entry: `universal_joint_limit`,
+//!   `spherical_joint_limit` (cone half-angles, rad; absent: the joint is free) and
+//!   `joint_limit_stiffness` (N m/rad), `joint_limit_damping` (N m s/rad), whose
+//!   absence means `StrutParams::default_joint_limit_*` when some joint is limited;
+//! - the clearance, in `[up_platform]`: `clearance` (m; absent: none, and then its
+//!   other keys are refused), `clearance_radius` (m), `clearance_points`,
+//!   `clearance_stiffness` (N/m per point), `clearance_damping` (N s/m per point),
+//!   whose absence means the `VipConfig::default_clearance_*` values (12 points).
 //!
 //! Unknown keys are refused. The reader only translates the file; every physical
 //! check is [`VipConfig::validate`]'s, so an onboard build filling the struct by
@@ -29,8 +37,8 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use vip_model::config::{
-    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
-    UpPlatformConfig, Value, VipConfig,
+    ClearanceConfig, CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, JointLimits, Key, Reason, RigidBodyConfig, SensorConfig,
+    StrutConfig, StrutParams, UpPlatformConfig, Value, VipConfig,
 };
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 
@@ -69,6 +77,11 @@ struct FileUpPlatform {
     mass: f64,
     inertia: [[f64; 3]; 3],
     position: [f64; 3],
+    clearance: Option<f64>,
+    clearance_radius: Option<f64>,
+    clearance_points: Option<u32>,
+    clearance_stiffness: Option<f64>,
+    clearance_damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -86,6 +99,10 @@ struct FileStrut {
     actuator_force_limit: Option<f64>,
     end_stop_stiffness: Option<f64>,
     end_stop_damping: Option<f64>,
+    universal_joint_limit: Option<f64>,
+    spherical_joint_limit: Option<f64>,
+    joint_limit_stiffness: Option<f64>,
+    joint_limit_damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -106,6 +123,10 @@ struct FileStrutEntry {
     actuator_force_limit: Option<f64>,
     end_stop_stiffness: Option<f64>,
     end_stop_damping: Option<f64>,
+    universal_joint_limit: Option<f64>,
+    spherical_joint_limit: Option<f64>,
+    joint_limit_stiffness: Option<f64>,
+    joint_limit_damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -163,8 +184,9 @@ enum ParamSource {
 
 impl FileStrutEntry {
     /// The strut's parameters: its overrides over the shared ones, then the
-    /// derived defaults of the optional keys still absent (0.0).
-    fn params(&self, s: &FileStrut) -> StrutParams {
+    /// derived defaults of the optional keys still absent (0.0); `l0` is the strut's
+    /// natural length (for the joint limits' defaults).
+    fn params(&self, s: &FileStrut, l0: f64) -> StrutParams {
         let base = StrutParams {
             stiffness_n_m: self.stiffness.unwrap_or(s.stiffness),
             damping_n_s_m: self.damping.unwrap_or(s.damping),
@@ -178,6 +200,7 @@ impl FileStrutEntry {
             actuator_force_limit_n: 0.0,
             end_stop_stiffness_n_m: 0.0,
             end_stop_damping_n_s_m: 0.0,
+            joint_limits: JointLimits::NONE,
         };
         let mut p = base;
         p.actuator_force_limit_n =
@@ -185,7 +208,27 @@ impl FileStrutEntry {
         p.end_stop_stiffness_n_m =
             self.end_stop_stiffness.or(s.end_stop_stiffness).unwrap_or_else(|| base.default_end_stop_stiffness_n_m());
         p.end_stop_damping_n_s_m = self.end_stop_damping.or(s.end_stop_damping).unwrap_or_else(|| base.default_end_stop_damping_n_s_m());
+        p.joint_limits = self.joint_limits(s, &p, l0);
         p
+    }
+
+    /// The strut's joint limits: absent angles mean a free joint; the contact's
+    /// stiffness and damping default (when some joint is limited) to
+    /// `StrutParams::default_joint_limit_*` of the strut's end stops and length.
+    fn joint_limits(&self, s: &FileStrut, p: &StrutParams, l0: f64) -> JointLimits {
+        let universal_rad = self.universal_joint_limit.or(s.universal_joint_limit);
+        let spherical_rad = self.spherical_joint_limit.or(s.spherical_joint_limit);
+        let limited = universal_rad.is_some() || spherical_rad.is_some();
+        let or_default = |x: Option<f64>, d: f64| x.unwrap_or(if limited { d } else { 0.0 });
+        JointLimits {
+            universal_rad,
+            spherical_rad,
+            stiffness_nm_rad: or_default(
+                self.joint_limit_stiffness.or(s.joint_limit_stiffness),
+                p.default_joint_limit_stiffness_nm_rad(l0),
+            ),
+            damping_nms_rad: or_default(self.joint_limit_damping.or(s.joint_limit_damping), p.default_joint_limit_damping_nms_rad(l0)),
+        }
     }
 
     /// Where this strut's value of key `name` came from; `None` if `name` is not a
@@ -204,6 +247,10 @@ impl FileStrutEntry {
             "actuator_force_limit" => (self.actuator_force_limit.is_some(), s.actuator_force_limit.is_some()),
             "end_stop_stiffness" => (self.end_stop_stiffness.is_some(), s.end_stop_stiffness.is_some()),
             "end_stop_damping" => (self.end_stop_damping.is_some(), s.end_stop_damping.is_some()),
+            "universal_joint_limit" => (self.universal_joint_limit.is_some(), s.universal_joint_limit.is_some()),
+            "spherical_joint_limit" => (self.spherical_joint_limit.is_some(), s.spherical_joint_limit.is_some()),
+            "joint_limit_stiffness" => (self.joint_limit_stiffness.is_some(), s.joint_limit_stiffness.is_some()),
+            "joint_limit_damping" => (self.joint_limit_damping.is_some(), s.joint_limit_damping.is_some()),
             _ => return None,
         };
         Some(if in_entry {
@@ -370,6 +417,7 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
         up: UpPlatformConfig {
             body: RigidBodyConfig { mass_kg: file.up_platform.mass, inertia_kg_m2: matrix(&file.up_platform.inertia) },
             position_bus_m: vector(&file.up_platform.position),
+            clearance: None,
         },
         struts,
         cmg: CmgClusterConfig {
@@ -397,6 +445,8 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
         },
     };
 
+    config.up.clearance =
+        clearance(&file.up_platform, &config).map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
     config.validate().map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
     config.sort_by_id();
     Ok(config)
@@ -410,11 +460,46 @@ fn struts(file: &FileConfig, origin: &str) -> Result<heapless::Vec<StrutConfig, 
     }
     let mut struts = heapless::Vec::<StrutConfig, MAX_STRUTS>::new();
     for e in &file.struts {
-        let s = StrutConfig { id: e.id, q_bus_m: vector(&e.q), p_up_m: vector(&e.p), params: e.params(&file.strut) };
+        let l0 = (vector(&file.up_platform.position) + vector(&e.p) - vector(&e.q)).norm();
+        let s = StrutConfig { id: e.id, q_bus_m: vector(&e.q), p_up_m: vector(&e.p), params: e.params(&file.strut, l0) };
         struts.push(s).map_err(|_| too_many())?;
     }
     Ok(struts)
 }
+
+/// The clearance of `[up_platform]`: `None` without `clearance` (then its other keys are
+/// refused); absent `clearance_radius`, `clearance_points`, `clearance_stiffness`,
+/// `clearance_damping` take the `VipConfig::default_clearance_*` of `config` (12 points).
+fn clearance(u: &FileUpPlatform, config: &VipConfig) -> Result<Option<ClearanceConfig>, ConfigError> {
+    let Some(gap_m) = u.clearance else {
+        let given = [
+            ("clearance_radius", u.clearance_radius.map(Value::Scalar)),
+            ("clearance_points", u.clearance_points.map(|n| Value::Integer(i64::from(n)))),
+            ("clearance_stiffness", u.clearance_stiffness.map(Value::Scalar)),
+            ("clearance_damping", u.clearance_damping.map(Value::Scalar)),
+        ];
+        return match given.into_iter().find_map(|(name, v)| v.map(|v| (name, v))) {
+            Some((name, value)) => Err(ConfigError {
+                key: Key { table: "up_platform", index: None, name },
+                value,
+                reason: Reason::Requires { key: "clearance" },
+            }),
+            None => Ok(None),
+        };
+    };
+    let points = u.clearance_points.map_or(DEFAULT_CLEARANCE_POINTS, |n| usize::try_from(n).unwrap_or(usize::MAX));
+    Ok(Some(ClearanceConfig {
+        gap_m,
+        radius_m: u.clearance_radius.unwrap_or_else(|| config.default_clearance_radius_m()),
+        points,
+        stiffness_n_m: u.clearance_stiffness.unwrap_or_else(|| config.default_clearance_stiffness_n_m(points)),
+        damping_n_s_m: u.clearance_damping.unwrap_or_else(|| config.default_clearance_damping_n_s_m(points)),
+    }))
+}
+
+/// Contact points of the clearance when `clearance_points` is absent: every 30 deg on the
+/// rim, so a tilt about any axis finds a point within 15 deg of the lowest.
+const DEFAULT_CLEARANCE_POINTS: usize = 12;
 
 /// The `[[cmgs]]` entries: exactly [`NUM_CMGS`].
 fn cmgs(file: &FileConfig, origin: &str) -> Result<[CmgConfig; NUM_CMGS], ConfigFileError> {

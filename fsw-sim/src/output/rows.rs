@@ -2,6 +2,7 @@
 //! their order, each with its label, its unit and the text of its value: numbers to four
 //! significant digits ([`format_number`]), booleans as yes/no, counts as integers.
 
+use crate::run::contacts::ContactKind;
 use crate::run::summary::{FailureRecord, Summary};
 
 /// One row of a summary table.
@@ -40,7 +41,7 @@ pub const SETUP: [Quantity; 3] = [
 ];
 
 /// The figures of the run, in the order of the tables.
-pub const FIGURES: [Quantity; 25] = [
+pub const FIGURES: [Quantity; 31] = [
     q("stable", "", |s| Some(yes_no(s.figures.stable))),
     q("settling time", "s", |s| Some(s.figures.settling_time_s.map_or_else(|| "not settled".to_string(), format_number))),
     q("pointing error RMS", "deg", |s| Some(format_number(s.figures.pointing_error_rms_deg))),
@@ -62,12 +63,27 @@ pub const FIGURES: [Quantity; 25] = [
     q("end-stop contacts after the last detection", "", |s| Some(s.faults.end_stop_contacts.after_detection.to_string())),
     q("time in end-stop contact", "s", |s| Some(format_number(s.faults.end_stop_contacts.total_time_s))),
     q("lost axes", "", |s| Some(s.faults.lost_axes.len().to_string())),
+    // Configurations with joint limits or a clearance only.
+    q("joint-limit contacts", "", |s| joints(s).map(|c| c.count.to_string())),
+    q("time in joint-limit contact", "s", |s| joints(s).map(|c| format_number(c.total_time_s))),
+    q("peak joint-limit torque", "N·m", |s| joints(s).map(|c| format_number(c.peak))),
+    q("clearance contacts", "", |s| clearance(s).map(|c| c.count.to_string())),
+    q("time in clearance contact", "s", |s| clearance(s).map(|c| format_number(c.total_time_s))),
+    q("peak clearance force", "N", |s| clearance(s).map(|c| format_number(c.peak))),
     q("struts", "", |s| Some(s.n_struts.to_string())),
     q("configuration", "", |s| Some(s.config.clone())),
     // Real-time software-in-the-loop runs only (absent rows show as n/a elsewhere).
     q("real-time round trip p99", "us", |s| s.realtime.as_ref().and_then(|r| r.round_trip_us.p99).map(format_number)),
     q("real-time deadline misses", "", |s| s.realtime.as_ref().and_then(|r| r.paced.as_ref()).map(|p| p.deadline_misses.to_string())),
 ];
+
+fn joints(s: &Summary) -> Option<ContactKind> {
+    s.contacts.and_then(|c| c.joint_limits)
+}
+
+fn clearance(s: &Summary) -> Option<ContactKind> {
+    s.contacts.and_then(|c| c.clearance)
+}
 
 /// A failure in words: `strut 3 fractured at 10 s`.
 pub fn failure_text(f: &FailureRecord) -> String {

@@ -9,6 +9,7 @@
 //!   prepare.rs      before the loop: the step against the dynamics, the fractures' mechanisms
 //!   metrics.rs      figures of merit, filtered online at the base tick
 //!   fault_metrics   detections, false alarms, end-stop contacts, lost axes
+//!   contacts        joint-limit and clearance contacts (configurations that have them)
 //!   summary.rs      summary.json (Summary, read and written by serde) and the verdict
 //! ```
 //!
@@ -25,6 +26,7 @@
 //! mechanisms of the scenario's fractures: the loop takes a [`Prepared`] scenario and
 //! calls no analysis while it runs.
 
+pub mod contacts;
 pub mod fault_metrics;
 pub mod metrics;
 pub mod prepare;
@@ -196,6 +198,8 @@ struct Loop<'a> {
     sensors: SensorSuite,
     metrics: Metrics,
     faults: FaultTracker,
+    /// Joint-limit and clearance contacts.
+    contacts: contacts::ContactTracker,
     /// Plant steps per base tick.
     per_tick: u64,
     /// Base ticks per row.
@@ -230,6 +234,7 @@ impl<'a> Loop<'a> {
         let sensors = SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).context("sensors")?;
         let base_hz = cfg.controller.fdi_rate_hz;
         let per_tick = scn.steps_per_fsw_tick();
+        let contacts = contacts::ContactTracker::new(plant.model().contacts(), 1.0 / base_hz);
         let (half_turn, full_turn) = (cluster.rotor_turn(0.5 * h), cluster.rotor_turn(h));
         Ok(Self {
             scn,
@@ -239,6 +244,7 @@ impl<'a> Loop<'a> {
             sensors,
             metrics: Metrics::new(scn.duration_s, base_hz),
             faults: FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz),
+            contacts,
             per_tick,
             // Rows are written at base ticks: the output rate is capped at the monitor rate.
             ticks_per_row: (scn.steps_per_output() / per_tick).max(1),
@@ -319,6 +325,7 @@ impl<'a> Loop<'a> {
         let s = self.plant.state();
         let err_deg = (self.target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
         self.faults.plant(t, &eval, &err_deg);
+        self.contacts.plant(&eval);
         let filtered = self.metrics.push(t, &err_deg, &s.bus.omega_rad_s, &eval.bus_torque_nm);
         self.band.push(filtered.rotor_band_torque_nm);
         if tick.is_multiple_of(self.ticks_per_row)
@@ -406,6 +413,7 @@ impl<'a> Loop<'a> {
             error,
             faults,
             realtime: fsw.realtime_summary(),
+            contacts: self.contacts.finish(),
         }
     }
 }

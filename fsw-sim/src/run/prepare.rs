@@ -81,7 +81,8 @@ fn check_step(scn: &Scenario) -> Result<StepLimits, ScenarioError> {
         let others = limits
             .steps()
             .iter()
-            .filter(|(l, _)| *l != binding)
+            // A limit of dynamics the configuration does not have (no contacts) is infinite.
+            .filter(|(l, h)| *l != binding && h.is_finite())
             .map(|(l, h)| format!("{} {h:.6} s", l.name()))
             .collect::<Vec<_>>()
             .join(", ");

@@ -68,6 +68,9 @@ pub struct Summary {
     /// (`FswLink::realtime_summary`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<crate::link::timing::TimingFigures>,
+    /// Joint-limit and clearance contacts: only for configurations that model them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contacts: Option<crate::run::contacts::ContactFigures>,
 }
 
 impl Summary {
@@ -170,6 +173,7 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
             lost_axis_error_max_deg: 0.0,
         },
         realtime: None,
+        contacts: None,
     }
 }
 
