@@ -141,3 +141,37 @@ fn positive_control_vec_counts() {
     assert_eq!(v.len(), 10);
     assert!(n >= 1, "a vec! was not counted: {n}");
 }
+
+/// With the joint limits and the clearance engaged (limits tightened so the disturbed
+/// state presses on both), each strut model, strut 1 fractured: nothing allocated.
+#[test]
+fn step_allocates_nothing_with_contacts_engaged() {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/vip-reference-limits.toml"));
+    let mut cfg = fsw_sim::input::config::load_config(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    for s in cfg.struts.iter_mut() {
+        s.params.joint_limits.universal_rad = Some(1e-3);
+        s.params.joint_limits.spherical_rad = Some(1e-3);
+    }
+    if let Some(c) = cfg.up.clearance.as_mut() {
+        c.gap_m = 1e-4;
+    }
+    for model in [StrutModel::Massless, StrutModel::TwoPiece] {
+        let mut plant = Plant::new(&cfg, model, H);
+        let mut s = *plant.state();
+        s.up.position_m += Vector3::new(2e-3, 0.0, -5e-4);
+        s.up.attitude = UnitQuaternion::from_scaled_axis(Vector3::new(2e-3, 0.0, 0.0)).into_inner();
+        plant.set_state(s);
+        plant.schedule(Failure { strut: 1, kind: FailureKind::Fractured, at_s: 0.0 }).unwrap_or_else(|e| panic!("{e}"));
+        let inputs = Inputs::default();
+        let c = plant.evaluate(&inputs).unwrap_or_else(|e| panic!("{e}")).contacts;
+        assert!(c.joints_in_contact > 0 && c.clearance_points_in_contact > 0, "{c:?}");
+        let (result, count) = allocs_during(|| {
+            for _ in 0..STEPS {
+                plant.step(H, black_box(&inputs))?;
+            }
+            Ok::<_, vip_model::StepError>(())
+        });
+        result.unwrap_or_else(|e| panic!("{model:?}: {e}"));
+        assert_eq!(count, 0, "{model:?}");
+    }
+}

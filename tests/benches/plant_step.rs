@@ -10,6 +10,11 @@
 //! the plant restarts from the same state every 1000 steps, so every sample measures
 //! the same stretch of trajectory.
 //!
+//! The `+limits` cases run the same on `config/vip-reference-limits.toml` (joint limits
+//! and clearance configured, not engaged in this state: the cost of checking them);
+//! `+contacts` tightens them (1 mrad cones, 0.1 mm clearance) so that every step has
+//! joints and clearance points in contact.
+//!
 //! Run: `cargo bench -p vip-tests --bench plant_step -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
@@ -28,7 +33,27 @@ const H: f64 = 5e-4;
 const RESTART_EVERY: u64 = 1000;
 
 fn reference_config() -> VipConfig {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/vip-reference.toml"));
+    load("vip-reference.toml")
+}
+
+/// The limits variant; with `tight`, its limits tightened to be engaged.
+fn limits_config(tight: bool) -> VipConfig {
+    let mut cfg = load("vip-reference-limits.toml");
+    if tight {
+        for s in cfg.struts.iter_mut() {
+            s.params.joint_limits.universal_rad = Some(1e-3);
+            s.params.joint_limits.spherical_rad = Some(1e-3);
+        }
+        if let Some(c) = cfg.up.clearance.as_mut() {
+            c.gap_m = 1e-4;
+        }
+    }
+    cfg
+}
+
+fn load(name: &str) -> VipConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config").join(name);
+    let path = path.as_path();
     match fsw_sim::input::config::load_config(path) {
         Ok(cfg) => cfg,
         Err(e) => panic!("{}: {e}", path.display()),
@@ -56,17 +81,21 @@ fn plant(cfg: &VipConfig, model: StrutModel, failure: Option<FailureKind>) -> Pl
 
 fn bench_plant_step(c: &mut Criterion) {
     let cfg = reference_config();
+    let (limits, tight) = (limits_config(false), limits_config(true));
     let inputs = Inputs::default();
     let mut group = c.benchmark_group("plant_step");
     let cases = [
-        ("massless/nominal", StrutModel::Massless, None),
-        ("massless/stuck", StrutModel::Massless, Some(FailureKind::Stuck)),
-        ("massless/fractured", StrutModel::Massless, Some(FailureKind::Fractured)),
-        ("two-piece/nominal", StrutModel::TwoPiece, None),
-        ("two-piece/stuck", StrutModel::TwoPiece, Some(FailureKind::Stuck)),
+        ("massless/nominal", &cfg, StrutModel::Massless, None),
+        ("massless/stuck", &cfg, StrutModel::Massless, Some(FailureKind::Stuck)),
+        ("massless/fractured", &cfg, StrutModel::Massless, Some(FailureKind::Fractured)),
+        ("two-piece/nominal", &cfg, StrutModel::TwoPiece, None),
+        ("two-piece/stuck", &cfg, StrutModel::TwoPiece, Some(FailureKind::Stuck)),
+        ("massless/nominal+limits", &limits, StrutModel::Massless, None),
+        ("two-piece/nominal+limits", &limits, StrutModel::TwoPiece, None),
+        ("massless/fractured+contacts", &tight, StrutModel::Massless, Some(FailureKind::Fractured)),
     ];
-    for (name, model, failure) in cases {
-        let start = plant(&cfg, model, failure);
+    for (name, cfg, model, failure) in cases {
+        let start = plant(cfg, model, failure);
         // Time per single step; the plant is restarted from `start` (untimed) every
         // `RESTART_EVERY` steps.
         group.bench_function(name, |b| {

@@ -49,6 +49,8 @@ use crate::kinematics::{BodyFrame, StrutKinematics, mul3, strut_kinematics};
 struct JointLimit {
     neutral: Vector3<f64>,
     limit_rad: f64,
+    /// `cos(limit_rad)`: inside the cone when `s . n_e` is at least this.
+    cos_limit: f64,
     stiffness: f64,
     damping: f64,
 }
@@ -58,9 +60,15 @@ impl JointLimit {
     #[inline]
     fn contact(&self, s: &Vector3<f64>, w_strut: &Vector3<f64>, body: &BodyFrame) -> Option<(f64, Vector3<f64>, f64)> {
         let n_e = mul3(&body.rotation, &self.neutral);
+        let cos = s.dot(&n_e);
+        // Inside the cone (the usual case) costs one product; the margin leaves angles
+        // within rounding of the limit to the exact test below.
+        if cos > self.cos_limit + 1e-12 {
+            return None;
+        }
         let x = s.cross(&n_e);
         let sin = x.norm();
-        let theta = libm::atan2(sin, s.dot(&n_e));
+        let theta = libm::atan2(sin, cos);
         let pen = theta - self.limit_rad;
         if !(pen > 0.0) || sin <= 0.0 {
             return None;
@@ -134,7 +142,13 @@ impl ContactModel {
             // The two frames are parallel at the reference pose: one axis serves both.
             let neutral = if norm > 0.0 { l / norm } else { Vector3::z() };
             let limit = |a: Option<f64>| {
-                a.map(|limit_rad| JointLimit { neutral, limit_rad, stiffness: j.stiffness_nm_rad, damping: j.damping_nms_rad })
+                a.map(|limit_rad| JointLimit {
+                    neutral,
+                    limit_rad,
+                    cos_limit: libm::cos(limit_rad),
+                    stiffness: j.stiffness_nm_rad,
+                    damping: j.damping_nms_rad,
+                })
             };
             if let (Some(u), Some(p)) = (universal.get_mut(i), spherical.get_mut(i)) {
                 *u = limit(j.universal_rad);
@@ -194,7 +208,14 @@ impl ContactModel {
     fn for_each_point(&self, up: &BodyFrame, bus: &BodyFrame, mut f: impl FnMut(&Vector3<f64>, &Vector3<f64>, f64, &Vector3<f64>)) {
         let Some(c) = &self.clearance else { return };
         let n_e = bus.rotation.column(2).into_owned();
+        // Height of point r above the bus centre along n_e: h0 + m . r, m = A_ue n_e:
+        // three products per point to find the (usually none) in contact.
+        let m = crate::kinematics::tr_mul3(&up.rotation, &n_e);
+        let h0 = n_e.dot(&(up.position_m - bus.position_m));
         for r in c.points_up.iter().take(c.n) {
+            if !(c.plane_m - (h0 + m.dot(r)) > -1e-12) {
+                continue;
+            }
             let (x, x_rate, arm_up) = up.point(r);
             let arm_bus = x - bus.position_m;
             let pen = c.plane_m - n_e.dot(&arm_bus);
