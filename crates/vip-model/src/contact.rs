@@ -70,7 +70,7 @@ impl JointLimit {
         let sin = x.norm();
         let theta = libm::atan2(sin, cos);
         let pen = theta - self.limit_rad;
-        if !(pen > 0.0) || sin <= 0.0 {
+        if !positive(pen) || sin <= 0.0 {
             return None;
         }
         let e = x / sin;
@@ -213,13 +213,13 @@ impl ContactModel {
         let m = crate::kinematics::tr_mul3(&up.rotation, &n_e);
         let h0 = n_e.dot(&(up.position_m - bus.position_m));
         for r in c.points_up.iter().take(c.n) {
-            if !(c.plane_m - (h0 + m.dot(r)) > -1e-12) {
+            if !positive(c.plane_m - (h0 + m.dot(r)) + 1e-12) {
                 continue;
             }
             let (x, x_rate, arm_up) = up.point(r);
             let arm_bus = x - bus.position_m;
             let pen = c.plane_m - n_e.dot(&arm_bus);
-            if !(pen > 0.0) {
+            if !positive(pen) {
                 continue;
             }
             let rel = x_rate - bus.velocity_m_s - bus.omega_e.cross(&arm_bus);
@@ -289,6 +289,12 @@ impl ContactModel {
         self.for_each_point(up, bus, |_, _, pen, _| e += 0.5 * k * pen * pen);
         e
     }
+}
+
+/// `x > 0` (false for NaN: a non-finite state makes no contact; the plant reports it).
+#[inline]
+fn positive(x: f64) -> bool {
+    x > 0.0
 }
 
 /// The clearance's points and plane from the configuration.

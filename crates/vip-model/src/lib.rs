@@ -7,6 +7,7 @@
 //!   plant        Plant: state + time + failure schedule; step() (RK4, sub-steps at onsets)
 //!     |
 //!   dynamics     Newton-Euler of bus and up platform, M v' + J^T lambda = Q
+//!     |          (contact: joint angular limits, up-platform-to-bus clearance)
 //!     |      \
 //!   strut     constraint     force law, end stops, joint friction, two-piece inertia |
 //!     |                      stuck-strut constraint, Baumgarte, sticking impact

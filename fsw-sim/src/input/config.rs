@@ -446,7 +446,7 @@ fn build(file: &FileConfig, origin: &str) -> Result<VipConfig, ConfigFileError> 
     };
 
     config.up.clearance =
-        clearance(&file.up_platform, &config).map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
+        clearance(&file.up_platform, &config).map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, *e))))?;
     config.validate().map_err(|e| ConfigFileError::Invalid(Box::new(invalid(file, origin, e))))?;
     config.sort_by_id();
     Ok(config)
@@ -470,7 +470,7 @@ fn struts(file: &FileConfig, origin: &str) -> Result<heapless::Vec<StrutConfig, 
 /// The clearance of `[up_platform]`: `None` without `clearance` (then its other keys are
 /// refused); absent `clearance_radius`, `clearance_points`, `clearance_stiffness`,
 /// `clearance_damping` take the `VipConfig::default_clearance_*` of `config` (12 points).
-fn clearance(u: &FileUpPlatform, config: &VipConfig) -> Result<Option<ClearanceConfig>, ConfigError> {
+fn clearance(u: &FileUpPlatform, config: &VipConfig) -> Result<Option<ClearanceConfig>, Box<ConfigError>> {
     let Some(gap_m) = u.clearance else {
         let given = [
             ("clearance_radius", u.clearance_radius.map(Value::Scalar)),
@@ -479,11 +479,11 @@ fn clearance(u: &FileUpPlatform, config: &VipConfig) -> Result<Option<ClearanceC
             ("clearance_damping", u.clearance_damping.map(Value::Scalar)),
         ];
         return match given.into_iter().find_map(|(name, v)| v.map(|v| (name, v))) {
-            Some((name, value)) => Err(ConfigError {
+            Some((name, value)) => Err(Box::new(ConfigError {
                 key: Key { table: "up_platform", index: None, name },
                 value,
                 reason: Reason::Requires { key: "clearance" },
-            }),
+            })),
             None => Ok(None),
         };
     };
