@@ -512,3 +512,20 @@ fn clearance_keys_refused() {
     assert!(matches!(e, ConfigFileError::Schema(_)), "{e}");
     message(&text, &["clearance_points", "line"]);
 }
+
+#[test]
+fn joint_limits_per_strut_override() {
+    // Only strut 3 limited, its own stiffness; the others free.
+    let text = replace_once(REFERENCE, "id = 3\nq = [", "id = 3\nuniversal_joint_limit = 0.1\njoint_limit_stiffness = 500.0\nq = [");
+    let cfg = parse_config(&text, ORIGIN).unwrap_or_else(|e| panic!("{e}"));
+    for s in &cfg.struts {
+        let j = &s.params.joint_limits;
+        if s.id == 3 {
+            assert_eq!((j.universal_rad, j.spherical_rad, j.stiffness_nm_rad), (Some(0.1), None, 500.0));
+            let l0 = cfg.natural_length_m(s);
+            assert!((j.damping_nms_rad - 0.5 * 2e3 * l0 * l0).abs() < 1e-9, "derived damping {}", j.damping_nms_rad);
+        } else {
+            assert_eq!(*j, vip_model::config::JointLimits::NONE, "strut {}", s.id);
+        }
+    }
+}
