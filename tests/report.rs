@@ -122,6 +122,7 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
         },
         realtime: None,
         environment: None,
+        contacts: None,
     }
 }
 

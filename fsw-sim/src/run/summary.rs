@@ -84,6 +84,9 @@ pub struct Summary {
     /// The scenario's `[environment]`, if it has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub environment: Option<EnvironmentRecord>,
+    /// Joint-limit and clearance contacts: only for configurations that model them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contacts: Option<crate::run::contacts::ContactFigures>,
 }
 
 /// The environment as the summary records it: the orbit (rate and period, and the
@@ -244,6 +247,7 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
         },
         realtime: None,
         environment: None,
+        contacts: None,
     }
 }
 
