@@ -389,6 +389,9 @@ fn optional_keys_take_their_derived_defaults() {
         actuator_force_limit_n: 1.0e5 * 0.01,
         end_stop_stiffness_n_m: 1.0e7,
         end_stop_damping_n_s_m: 2000.0,
+        // Slender rods of length 2 e: m (2 e)^2 / 12 transverse, none axial.
+        upper_inertia_kg_m2: [0.3 * 0.14 * 0.14 / 3.0, 0.0],
+        lower_inertia_kg_m2: [0.5 * 0.14 * 0.14 / 3.0, 0.0],
     };
     assert_eq!(expected.actuator_force_limit_n, 1.0e5 * 0.01);
     assert_eq!(expected.end_stop_stiffness_n_m, 1.0e7);

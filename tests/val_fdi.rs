@@ -72,7 +72,7 @@ fn run_with(cfg: &VipConfig, params: &FdiParams<f64>, failure: Option<Failure>, 
         let t = tick as f64 * cfg.controller.fdi_rate_hz.recip();
         // The dither command of this tick acts from this instant to the next (zero-order hold).
         let u = fdi.dither_command(tick);
-        let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &plant.state().up.omega_rad_s);
+        let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &[0.0; 4], &plant.state().up);
         let inputs = Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() };
         let eval = plant.evaluate(&inputs).expect("evaluates");
         let m = sensors.sample(tick, t, plant.state(), &eval, &gimbals);
@@ -95,7 +95,7 @@ fn run_with(cfg: &VipConfig, params: &FdiParams<f64>, failure: Option<Failure>, 
         for _ in 0..per_tick {
             plant
                 .step_coupled(H, &mut gimbals, |t, x, g| {
-                    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
+                    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &[0.0; 4], &x.up);
                     (Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() }, cluster.rate(g, &rest))
                 })
                 .expect("steps");
@@ -259,7 +259,7 @@ fn run_f32(cfg: &VipConfig, p32: &FdiParams<f32>, p64: &FdiParams<f64>, f: Failu
     for tick in 0..=((ONSET_S + 0.05) * 1000.0) as u64 {
         let t = tick as f64 * 1e-3;
         let u = p64.dither_command(tick);
-        let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &plant.state().up.omega_rad_s);
+        let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &[0.0; 4], &plant.state().up);
         let eval = plant.evaluate(&Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() }).expect("evaluates");
         let fr = sensor_frame(sensors.sample(tick, t, plant.state(), &eval, &gimbals));
         let fr32 = SensorFrame::<f32> {
@@ -276,7 +276,7 @@ fn run_f32(cfg: &VipConfig, p32: &FdiParams<f32>, p64: &FdiParams<f64>, f: Failu
         for _ in 0..2 {
             plant
                 .step_coupled(H, &mut gimbals, |t, x, g| {
-                    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
+                    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &[0.0; 4], &x.up);
                     (Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() }, cluster.rate(g, &rest))
                 })
                 .expect("steps");

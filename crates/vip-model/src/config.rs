@@ -66,6 +66,12 @@ pub struct StrutParams {
     pub end_stop_stiffness_n_m: f64,
     /// Contact damping of the end stops, N s/m.
     pub end_stop_damping_n_s_m: f64,
+    /// Two-piece model: inertia of the upper part about its own centre of mass,
+    /// `[transverse, axial]` (about an axis normal to the strut, about the strut's
+    /// axis), kg m^2. Default [`StrutParams::default_part_inertia_kg_m2`].
+    pub upper_inertia_kg_m2: [f64; 2],
+    /// Two-piece model: the lower part's, likewise, kg m^2.
+    pub lower_inertia_kg_m2: [f64; 2],
 }
 
 impl StrutParams {
@@ -86,6 +92,13 @@ impl StrutParams {
     /// damping ratio on the ten-times-faster contact mode, N s/m.
     pub fn default_end_stop_damping_n_s_m(&self) -> f64 {
         10.0 * self.damping_n_s_m
+    }
+
+    /// Default of the optional `upper_inertia` / `lower_inertia`: a slender uniform rod
+    /// of mass `m` from its joint to twice its centre's distance `e` from the joint
+    /// (length `2 e`): `[m (2 e)^2 / 12, 0]` = `[m e^2 / 3, 0]`, kg m^2.
+    pub fn default_part_inertia_kg_m2(mass_kg: f64, centre_m: f64) -> [f64; 2] {
+        [mass_kg * centre_m * centre_m / 3.0, 0.0]
     }
 }
 
@@ -115,8 +128,92 @@ pub struct CmgConfig {
     pub spin_axis_at_zero: Vector3<f64>,
     /// Rotor speed, rpm.
     pub rotor_speed_rpm: f64,
-    /// Rotor phase at t = 0, rad.
+    /// Rotor phase at t = 0, rad (the file's `rotor_phase`; the default of the two
+    /// phases below).
     pub rotor_phase_rad: f64,
+    /// Phase at t = 0 of the static imbalance `phi_j`, rad.
+    pub static_phase_rad: f64,
+    /// Phase at t = 0 of the dynamic imbalance `psi_j`, rad.
+    pub dynamic_phase_rad: f64,
+    /// Harmonics of the rotor disturbance (none by default).
+    pub harmonics: RotorHarmonics,
+    /// Installation error of the spin axis: small rotation angles of the rotor's spin
+    /// axis at zero gimbal angle about `g` and about `g x s0` (the nominal axes), rad.
+    /// The plant uses the misaligned axis, the flight software the nominal one.
+    pub spin_misalignment_rad: [f64; 2],
+    /// Installation error of the gimbal: small rotation angles of the whole gimbal
+    /// assembly (gimbal axis and rotor) about `s0` and about `g x s0`, rad.
+    pub gimbal_misalignment_rad: [f64; 2],
+}
+
+/// Most harmonics a rotor's disturbance may have.
+pub const MAX_ROTOR_HARMONICS: usize = 4;
+
+/// Largest installation error accepted, rad (about 5.7 deg: "small" angles).
+pub const MAX_MISALIGNMENT_RAD: f64 = 0.1;
+
+/// One harmonic of a rotor's imbalance: a static and a dynamic imbalance pattern that
+/// whirls at `order` times the rotor speed, in the rotor's sense.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RotorHarmonic {
+    /// Order `k` (its frequency is `k Omega`), > 0 (need not be an integer).
+    pub order: f64,
+    /// Static amplitude `U_s,k`, kg m (force `U_s,k (k Omega)^2`).
+    pub static_kg_m: f64,
+    /// Dynamic amplitude `U_d,k`, kg m^2 (torque `U_d,k (k Omega)^2`).
+    pub dynamic_kg_m2: f64,
+    /// Phase at t = 0 of the static part, rad.
+    pub static_phase_rad: f64,
+    /// Phase at t = 0 of the dynamic part, rad.
+    pub dynamic_phase_rad: f64,
+}
+
+/// The harmonics of one rotor: the first `count` of `lines`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RotorHarmonics {
+    /// The harmonics (only the first `count` are meaningful).
+    pub lines: [RotorHarmonic; MAX_ROTOR_HARMONICS],
+    /// How many there are.
+    pub count: usize,
+}
+
+impl RotorHarmonics {
+    /// The harmonics given.
+    pub fn as_slice(&self) -> &[RotorHarmonic] {
+        self.lines.get(..self.count).unwrap_or(&self.lines)
+    }
+
+    /// Adds one; `false` if there are already [`MAX_ROTOR_HARMONICS`].
+    pub fn push(&mut self, h: RotorHarmonic) -> bool {
+        match self.lines.get_mut(self.count) {
+            Some(slot) => {
+                *slot = h;
+                self.count += 1;
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+impl CmgConfig {
+    /// A CMG with both imbalance phases at `rotor_phase_rad`, no harmonics and no
+    /// installation error.
+    pub fn nominal(id: u8, position_up_m: Vector3<f64>, gimbal_axis: Vector3<f64>, spin_axis_at_zero: Vector3<f64>, rotor_speed_rpm: f64, rotor_phase_rad: f64) -> Self {
+        Self {
+            id,
+            position_up_m,
+            gimbal_axis,
+            spin_axis_at_zero,
+            rotor_speed_rpm,
+            rotor_phase_rad,
+            static_phase_rad: rotor_phase_rad,
+            dynamic_phase_rad: rotor_phase_rad,
+            harmonics: RotorHarmonics::default(),
+            spin_misalignment_rad: [0.0; 2],
+            gimbal_misalignment_rad: [0.0; 2],
+        }
+    }
 }
 
 /// The CMG cluster.
@@ -220,6 +317,8 @@ pub enum Value {
     Matrix([[f64; 3]; 3]),
     /// An integer (ids, counts).
     Integer(i64),
+    /// A pair (`[transverse, axial]` inertias, misalignment angles).
+    Pair([f64; 2]),
 }
 
 impl fmt::Display for Value {
@@ -238,6 +337,7 @@ impl fmt::Display for Value {
                 write!(f, "]")
             }
             Value::Integer(i) => write!(f, "{i}"),
+            Value::Pair([a, b]) => write!(f, "[{a}, {b}]"),
         }
     }
 }
@@ -308,6 +408,16 @@ pub enum Reason {
         /// The faster rate, Hz.
         base_hz: f64,
     },
+    /// An angle beyond the small-angle range accepted.
+    TooLarge {
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
+    /// More entries than the model holds.
+    TooMany {
+        /// The most it holds.
+        limit: usize,
+    },
 }
 
 impl fmt::Display for Reason {
@@ -348,6 +458,8 @@ impl fmt::Display for Reason {
             Reason::NotADivisorOf { base_hz } => {
                 write!(f, "must divide the {base_hz} Hz base rate a whole number of times")
             }
+            Reason::TooLarge { limit } => write!(f, "must not exceed {limit} in magnitude (a small installation error)"),
+            Reason::TooMany { limit } => write!(f, "at most {limit} entries (the value is the number given)"),
         }
     }
 }
@@ -471,6 +583,64 @@ fn check_strut_params(index: Option<usize>, p: &StrutParams) -> Result<(), Confi
     check_scalar(t, index, "actuator_force_limit", p.actuator_force_limit_n, Sign::NonNegative)?;
     check_scalar(t, index, "end_stop_stiffness", p.end_stop_stiffness_n_m, Sign::Positive)?;
     check_scalar(t, index, "end_stop_damping", p.end_stop_damping_n_s_m, Sign::NonNegative)?;
+    check_part_inertia(t, index, "upper_inertia", p.upper_inertia_kg_m2)?;
+    check_part_inertia(t, index, "lower_inertia", p.lower_inertia_kg_m2)?;
+    Ok(())
+}
+
+/// A strut part's `[transverse, axial]` inertia: finite, non-negative, and a body's
+/// (an axisymmetric body has `axial <= 2 transverse`).
+fn check_part_inertia(table: &'static str, index: Option<usize>, name: &'static str, i: [f64; 2]) -> Result<(), ConfigError> {
+    let v = Value::Pair(i);
+    let [t, a] = i;
+    if !(t.is_finite() && a.is_finite()) {
+        return Err(err(table, index, name, v, Reason::NotFinite));
+    }
+    if t < 0.0 || a < 0.0 {
+        return Err(err(table, index, name, v, Reason::Negative));
+    }
+    if a > 2.0 * t * (1.0 + tolerance::TRIANGLE) {
+        let mut m = [t, t, a];
+        m.sort_unstable_by(|x, y| x.total_cmp(y));
+        return Err(err(table, index, name, v, Reason::TriangleInequality { moments: m }));
+    }
+    Ok(())
+}
+
+/// Key names of the harmonics' entries, `harmonics[k].<key>`.
+const HARMONIC_KEYS: [[&str; 5]; MAX_ROTOR_HARMONICS] = [
+    ["harmonics[0].order", "harmonics[0].static", "harmonics[0].dynamic", "harmonics[0].static_phase", "harmonics[0].dynamic_phase"],
+    ["harmonics[1].order", "harmonics[1].static", "harmonics[1].dynamic", "harmonics[1].static_phase", "harmonics[1].dynamic_phase"],
+    ["harmonics[2].order", "harmonics[2].static", "harmonics[2].dynamic", "harmonics[2].static_phase", "harmonics[2].dynamic_phase"],
+    ["harmonics[3].order", "harmonics[3].static", "harmonics[3].dynamic", "harmonics[3].static_phase", "harmonics[3].dynamic_phase"],
+];
+
+/// The imbalance phases, harmonics and installation errors of CMG entry `i`.
+fn check_cmg_disturbances(i: usize, g: &CmgConfig) -> Result<(), ConfigError> {
+    let ix = Some(i);
+    check_scalar("cmgs", ix, "static_phase", g.static_phase_rad, Sign::Any)?;
+    check_scalar("cmgs", ix, "dynamic_phase", g.dynamic_phase_rad, Sign::Any)?;
+    if g.harmonics.count > MAX_ROTOR_HARMONICS {
+        let n = i64::try_from(g.harmonics.count).unwrap_or(i64::MAX);
+        return Err(err("cmgs", ix, "harmonics", Value::Integer(n), Reason::TooMany { limit: MAX_ROTOR_HARMONICS }));
+    }
+    for (h, keys) in g.harmonics.as_slice().iter().zip(HARMONIC_KEYS.iter()) {
+        let [order, stat, dynamic, sp, dp] = *keys;
+        check_scalar("cmgs", ix, order, h.order, Sign::Positive)?;
+        check_scalar("cmgs", ix, stat, h.static_kg_m, Sign::NonNegative)?;
+        check_scalar("cmgs", ix, dynamic, h.dynamic_kg_m2, Sign::NonNegative)?;
+        check_scalar("cmgs", ix, sp, h.static_phase_rad, Sign::Any)?;
+        check_scalar("cmgs", ix, dp, h.dynamic_phase_rad, Sign::Any)?;
+    }
+    for (name, a) in [("spin_misalignment", g.spin_misalignment_rad), ("gimbal_misalignment", g.gimbal_misalignment_rad)] {
+        let v = Value::Pair(a);
+        if !a.iter().all(|x| x.is_finite()) {
+            return Err(err("cmgs", ix, name, v, Reason::NotFinite));
+        }
+        if a.iter().any(|x| x.abs() > MAX_MISALIGNMENT_RAD) {
+            return Err(err("cmgs", ix, name, v, Reason::TooLarge { limit: MAX_MISALIGNMENT_RAD }));
+        }
+    }
     Ok(())
 }
 
@@ -599,6 +769,7 @@ impl VipConfig {
             }
             check_scalar("cmgs", Some(i), "rotor_speed_rpm", g.rotor_speed_rpm, Sign::NonNegative)?;
             check_scalar("cmgs", Some(i), "rotor_phase", g.rotor_phase_rad, Sign::Any)?;
+            check_cmg_disturbances(i, g)?;
         }
 
         let k = &self.controller;

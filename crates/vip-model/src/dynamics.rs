@@ -488,6 +488,7 @@ impl PlantModel {
                 lin += c_rate * m;
                 ang += c.cross(&(c_rate * m));
             });
+            self.for_each_part_spin(&up, &bus, status, |h, _| ang += h);
         }
         (lin, ang)
     }
@@ -512,8 +513,22 @@ impl PlantModel {
         }
         if self.strut_model == StrutModel::TwoPiece {
             self.for_each_part(&up, &bus, status, |m, _, c_rate| e += 0.5 * m * c_rate.norm_squared());
+            self.for_each_part_spin(&up, &bus, status, |_, k| e += k);
         }
         e
+    }
+
+    /// The two parts' angular momentum about their own centres (e) and their
+    /// rotational kinetic energy, strut by strut (not fractured).
+    fn for_each_part_spin(&self, up: &BodyFrame, bus: &BodyFrame, status: &[StrutStatus], mut f: impl FnMut(Vector3<f64>, f64)) {
+        for (i, s) in self.struts.iter().enumerate() {
+            if matches!(status.get(i), Some(StrutStatus::Fractured)) {
+                continue;
+            }
+            let k = strut_kinematics(up, bus, &s.q_bus_m, &s.p_up_m);
+            let (h, e) = strut::part_spin(&s.params, &k, &bus.omega_e);
+            f(h, e);
+        }
     }
 
     fn for_each_part(&self, up: &BodyFrame, bus: &BodyFrame, status: &[StrutStatus], mut f: impl FnMut(f64, &Vector3<f64>, &Vector3<f64>)) {
@@ -576,7 +591,7 @@ mod tests {
         let mut m = model.mass_matrix_bodies();
         for s in &model.struts {
             let k = strut_kinematics(&up, &bus, &s.q_bus_m, &s.p_up_m);
-            let ti = strut::two_piece_inertia(&s.params, &k, &Vector3::zeros(), &Vector3::zeros());
+            let ti = strut::two_piece_inertia(&s.params, &k, &Vector3::zeros(), &Vector3::zeros(), &bus.omega_e);
             let bb = -(up.rotation * skew(&s.p_up_m));
             let ba = -(bus.rotation * skew(&s.q_bus_m));
             let block = |e1: &Matrix3<f64>, n: &Matrix3<f64>, e2: &Matrix3<f64>| -> SMatrix<f64, 6, 6> {
@@ -597,6 +612,10 @@ mod tests {
             v += ud;
             let mut v = m.fixed_view_mut::<6, 6>(6, 0);
             v += ud.transpose();
+            // The parts' axial inertia on the bus rotation: J_a (A_de s)(A_de s)^T.
+            let u = bus.rotation.transpose() * k.dir;
+            let mut v = m.fixed_view_mut::<3, 3>(9, 9);
+            v += u * u.transpose() * ti.axial_inertia;
         }
         m
     }
@@ -618,6 +637,8 @@ mod tests {
             actuator_force_limit_n: 1e3,
             end_stop_stiffness_n_m: 1e7,
             end_stop_damping_n_s_m: 2e3,
+            upper_inertia_kg_m2: StrutParams::default_part_inertia_kg_m2(0.3, 0.14),
+            lower_inertia_kg_m2: [1.5e-3, 4e-5],
         };
         let qs = [
             (0.281908, 0.102606),
@@ -640,14 +661,7 @@ mod tests {
             let s = StrutConfig { id: i as u8 + 1, q_bus_m: v(q.0, q.1, 0.8), p_up_m: v(p.0, p.1, -0.1), params };
             assert!(struts.push(s).is_ok());
         }
-        let cmg = CmgConfig {
-            id: 1,
-            position_up_m: v(0.15, 0.0, 0.0),
-            gimbal_axis: v(0.816497, 0.0, 0.577350),
-            spin_axis_at_zero: v(0.0, 1.0, 0.0),
-            rotor_speed_rpm: 6000.0,
-            rotor_phase_rad: 0.0,
-        };
+        let cmg = CmgConfig::nominal(1, v(0.15, 0.0, 0.0), v(0.816497, 0.0, 0.577350), v(0.0, 1.0, 0.0), 6000.0, 0.0);
         let mut cmgs = [cmg; 4];
         for (i, c) in cmgs.iter_mut().enumerate() {
             c.id = i as u8 + 1;
@@ -735,9 +749,10 @@ mod tests {
             let mut force_a = -force_b;
             if model.strut_model == StrutModel::TwoPiece {
                 let (a_bias, b_bias) = (strut::joint_bias_accel(&bus, &k.arm_q), strut::joint_bias_accel(&up, &k.arm_p));
-                let ti = strut::two_piece_inertia(&s.params, &k, &a_bias, &b_bias);
+                let ti = strut::two_piece_inertia(&s.params, &k, &a_bias, &b_bias, &bus.omega_e);
                 force_a += ti.bias_a;
                 force_b += ti.bias_b;
+                m_bus += ti.bias_spin_bus;
             }
             f_up += force_b;
             m_up += fr.torque_up + k.arm_p.cross(&force_b);

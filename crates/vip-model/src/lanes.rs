@@ -240,6 +240,12 @@ pub(crate) struct Consts<const N: usize> {
     m2: X<N>,
     e1: X<N>,
     e2: X<N>,
+    /// The parts' summed transverse inertia `J_t` about their centres.
+    jt: X<N>,
+    /// The parts' summed axial inertia `J_a`.
+    ja: X<N>,
+    /// Some strut has an axial inertia (else its terms are skipped).
+    any_axial: bool,
     /// `[p x]^T [p x] = |p|^2 I - p p^T`: entries xx, yx, yy, zx, zy, zz.
     p_gram: [X<N>; 6],
     /// `[q x]^T [q x]`, likewise.
@@ -281,6 +287,9 @@ impl<const N: usize> Consts<N> {
             m2: x(|s| s.params.upper_mass_kg),
             e1: x(|s| s.params.lower_length_m),
             e2: x(|s| s.params.upper_length_m),
+            jt: x(|s| s.params.lower_inertia_kg_m2[0] + s.params.upper_inertia_kg_m2[0]),
+            ja: x(|s| s.params.lower_inertia_kg_m2[1] + s.params.upper_inertia_kg_m2[1]),
+            any_axial: struts.iter().any(|s| s.params.lower_inertia_kg_m2[1] + s.params.upper_inertia_kg_m2[1] != 0.0),
         }
     }
 }
@@ -336,6 +345,8 @@ pub(crate) struct TwoPieceLanes<const N: usize> {
     pub rq: V<N>,
     /// `A_ue arm_q`, the down joint's lever arm in the up frame.
     pub q_in_up: V<N>,
+    /// `A_de s` (bus frame), for the parts' axial inertia; `None` if no strut has one.
+    pub s_in_bus: Option<V<N>>,
 }
 
 /// Evaluates the struts. `force_law[l]`: lane `l` is a healthy strut (spring, damper,
@@ -393,6 +404,7 @@ pub(crate) fn eval<const N: usize>(
     force_b = force_b + force_up;
     let mut force_a = -force_b;
     let mut tp = None;
+    let mut spin_bus = V::default();
     if two_piece {
         // joint_bias_accel, two_piece_inertia.
         let a_bias = w_bus.cross(&w_bus.cross(&arm_q));
@@ -406,14 +418,18 @@ pub(crate) fn eval<const N: usize>(
         let c1 = a_bias + d_bias.scale(mu1) + kappa.scale(e1);
         let c2 = b_bias - d_bias.scale(mu2) - kappa.scale(e2);
         let (p1, p2) = (proj(&c1), proj(&c2));
-        let bias_a = -((c1 - p1.scale(mu1)).scale(m1) + p2.scale(mu2 * m2));
-        let bias_b = -(p1.scale(mu1 * m1) + (c2 - p2.scale(mu2)).scale(m2));
-        let one = X::splat(1.0);
+        // The parts' own inertia (strut::two_piece_inertia).
+        let jl2 = c.jt * inv * inv;
+        let sigma = dir.dot(&w_bus);
         let two = X::splat(2.0);
+        let f_rot = -(d_bias.scale(jl2)) + s_rate.scale(two * jl2 * length_rate) + omega_strut.scale(c.ja * sigma * inv);
+        let bias_a = -((c1 - p1.scale(mu1)).scale(m1) + p2.scale(mu2 * m2)) - f_rot;
+        let bias_b = -(p1.scale(mu1 * m1) + (c2 - p2.scale(mu2)).scale(m2)) + f_rot;
+        let one = X::splat(1.0);
         let beta = [
-            m1 * (mu1 * mu1 - two * mu1) + m2 * mu2 * mu2,
-            m1 * mu1 * (one - mu1) + m2 * mu2 * (one - mu2),
-            m1 * mu1 * mu1 + m2 * (mu2 * mu2 - two * mu2),
+            m1 * (mu1 * mu1 - two * mu1) + m2 * mu2 * mu2 + jl2,
+            m1 * mu1 * (one - mu1) + m2 * mu2 * (one - mu2) - jl2,
+            m1 * mu1 * mu1 + m2 * (mu2 * mu2 - two * mu2) + jl2,
         ];
         tp = Some(TwoPieceLanes {
             dir,
@@ -421,14 +437,18 @@ pub(crate) fn eval<const N: usize>(
             rp: c.p.cross(&tr_mul3(&up.rotation, &dir)),
             rq: c.q.cross(&tr_mul3(&bus.rotation, &dir)),
             q_in_up: tr_mul3(&up.rotation, &arm_q),
+            s_in_bus: c.any_axial.then(|| tr_mul3(&bus.rotation, &dir)),
         });
         force_a = force_a + bias_a;
         force_b = force_b + bias_b;
+        if c.any_axial {
+            spin_bus = -(dir.scale(c.ja * s_rate.dot(&w_bus)));
+        }
     }
     Eval {
         detail: detail.then_some(Detail { arm_q, arm_p, l_vec, l_vec_rate, length, length_rate, force, stop }),
         torque_up: f_p + arm_p.cross(&force_b),
-        torque_bus: torque_bus + arm_q.cross(&force_a),
+        torque_bus: torque_bus + arm_q.cross(&force_a) + spin_bus,
         force_a,
         force_b,
         two_piece: tp,
@@ -499,6 +519,11 @@ pub(crate) fn add_mass<const N: usize>(m: &mut StrutMassSums, c: &Consts<N>, tp:
         let g_b = [d.x, d.y, d.z, rp.x, rp.y, rp.z];
         let g_a = [d.x, d.y, d.z, rq.x, rq.y, rq.z];
         m.add_rank_two(&g_a, &g_b, tp.beta.map(|b| b.lane(l)));
+    }
+    if let Some(u) = &tp.s_in_bus {
+        for l in (0..N).filter(|&l| active[l]) {
+            m.add_bus_spin(&u.lane(l), c.ja.lane(l));
+        }
     }
 }
 

@@ -284,6 +284,18 @@ impl StrutMassSums {
         }
     }
 
+    /// Adds a two-piece strut's axial part inertia `j_a u u^T` to the bus rotation
+    /// block, `u = A_de s` (bus frame).
+    #[inline]
+    pub(crate) fn add_bus_spin(&mut self, u: &Vector3<f64>, j_a: f64) {
+        let a = &mut self.ldl.a;
+        for i in 0..3 {
+            for j in 0..=i {
+                a[9 + i][9 + j] += j_a * u[i] * u[j];
+            }
+        }
+    }
+
     /// Adds the bodies' mass and the gathered `I` parts: the lower triangle of `M`
     /// for the body rotations `A_eu` (`r_up`) and `A_ed` (`r_bus`).
     pub(crate) fn finish(

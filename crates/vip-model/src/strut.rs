@@ -21,9 +21,9 @@
 //! spin component do work.
 //!
 //! **Two-piece strut.** Lower part (mass `m1`, centre `c1 = a + e1 s`) on the universal
-//! joint, upper part (`m2`, `c2 = b - e2 s`) on the spherical joint, taken as point
-//! masses (the configuration gives no part inertias). With `mu_i = e_i / l` and
-//! `P = I - s s^T`:
+//! joint, upper part (`m2`, `c2 = b - e2 s`) on the spherical joint, each with its own
+//! inertia about its centre, `I_k = J_t,k P + J_a,k s s^T` (transverse, axial; a
+//! slender rod by default). With `mu_i = e_i / l` and `P = I - s s^T`:
 //!
 //! ```text
 //! c1' = (I - mu1 P) a' + mu1 P b'        c2' = mu2 P a' + (I - mu2 P) b'
@@ -34,6 +34,23 @@
 //! `F_a = -[(I - mu1 P) m1 c1'' + mu2 P m2 c2'']`, `F_b = -[mu1 P m1 c1'' + (I - mu2 P) m2 c2'']`:
 //! affine in the joint accelerations, so they split into an effective endpoint mass
 //! matrix (blocks of the form `alpha I + beta P`) and a velocity-product bias.
+//!
+//! **The parts' own inertia.** Both parts turn with the strut, `w = omega_l + sigma s`
+//! (`omega_l = s x s'`, spin `sigma = s . w_q` locked to the bus by the universal
+//! joint). With `J_t = J_t,1 + J_t,2`, `J_a = J_a,1 + J_a,2` their angular momentum is
+//! `H = J_t omega_l + J_a sigma s` and, by Kane's method with the partial velocities
+//! `[s x] (b' - a') / l` (transverse) and `s s^T w_q` (spin),
+//!
+//! ```text
+//! H' = (J_t / l) s x (b'' - a'') + J_a s (s . w_q') + H'_bias
+//! H'_bias = -2 J_t (l'/l) omega_l + J_a sigma s' + J_a (s' . w_q) s
+//! ```
+//! The transverse part of `-H'` reaches the joints as the force couple
+//! `f = (s x H') / l` at `b` and `-f` at `a`; the spin part as the torque `-s (s . H')`
+//! on the bus. The acceleration terms add `J_t / l^2` to the `beta` of `m_aa` and `m_bb`,
+//! subtract it from that of `m_ab`, and add `J_a (A_de s)(A_de s)^T` to the bus rotation
+//! block; the rest is bias: `f_bias = -(J_t/l^2) P (b_bias - a_bias) + 2 J_t (l'/l^2) s'
+//! + (J_a sigma / l) omega_l` and the bus torque `-J_a (s' . w_q) s`.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -172,6 +189,11 @@ pub struct TwoPieceInertia {
     pub bias_a: Vector3<f64>,
     /// Velocity-product inertia force at `b`, N.
     pub bias_b: Vector3<f64>,
+    /// Velocity-product spin torque of the parts on the bus (e), N m.
+    pub bias_spin_bus: Vector3<f64>,
+    /// The parts' summed axial inertia `J_a` (the bus rotation block gets
+    /// `J_a (A_de s)(A_de s)^T`), kg m^2.
+    pub axial_inertia: f64,
 }
 
 /// The centripetal acceleration of a joint fixed in a body (lever arm `arm`, e).
@@ -180,10 +202,17 @@ pub fn joint_bias_accel(frame: &BodyFrame, arm: &Vector3<f64>) -> Vector3<f64> {
     frame.omega_e.cross(&frame.omega_e.cross(arm))
 }
 
-/// Two-piece inertia terms for strut `p`, given its kinematics and the joints'
-/// velocity-product accelerations `a_bias`, `b_bias` (e).
+/// Two-piece inertia terms for strut `p`, given its kinematics, the joints'
+/// velocity-product accelerations `a_bias`, `b_bias` (e) and the bus's angular
+/// velocity `w_bus` (e).
 #[inline]
-pub fn two_piece_inertia(p: &StrutParams, k: &StrutKinematics, a_bias: &Vector3<f64>, b_bias: &Vector3<f64>) -> TwoPieceInertia {
+pub fn two_piece_inertia(
+    p: &StrutParams,
+    k: &StrutKinematics,
+    a_bias: &Vector3<f64>,
+    b_bias: &Vector3<f64>,
+    w_bus: &Vector3<f64>,
+) -> TwoPieceInertia {
     let (m1, m2) = (p.lower_mass_kg, p.upper_mass_kg);
     let (e1, e2) = (p.lower_length_m, p.upper_length_m);
     let inv_l = k.inv_length_m;
@@ -196,15 +225,33 @@ pub fn two_piece_inertia(p: &StrutParams, k: &StrutKinematics, a_bias: &Vector3<
     let c1 = a_bias + d_bias * mu1 + kappa * e1;
     let c2 = b_bias - d_bias * mu2 - kappa * e2;
     let (p1, p2) = (proj(&c1), proj(&c2));
-    let bias_a = -((c1 - p1 * mu1) * m1 + p2 * (mu2 * m2));
-    let bias_b = -(p1 * (mu1 * m1) + (c2 - p2 * mu2) * m2);
+    // The parts' own inertia (module doc).
+    let jt = p.lower_inertia_kg_m2[0] + p.upper_inertia_kg_m2[0];
+    let ja = p.lower_inertia_kg_m2[1] + p.upper_inertia_kg_m2[1];
+    let jl2 = jt * inv_l * inv_l;
+    let sigma = s.dot(w_bus);
+    let f_rot = -(d_bias * jl2) + s_rate * (2.0 * jl2 * k.length_rate_m_s) + k.omega_strut * (ja * sigma * inv_l);
+    let bias_a = -((c1 - p1 * mu1) * m1 + p2 * (mu2 * m2)) - f_rot;
+    let bias_b = -(p1 * (mu1 * m1) + (c2 - p2 * mu2) * m2) + f_rot;
     TwoPieceInertia {
-        m_aa: IsoProj { alpha: m1, beta: m1 * (mu1 * mu1 - 2.0 * mu1) + m2 * mu2 * mu2 },
-        m_ab: IsoProj { alpha: 0.0, beta: m1 * mu1 * (1.0 - mu1) + m2 * mu2 * (1.0 - mu2) },
-        m_bb: IsoProj { alpha: m2, beta: m1 * mu1 * mu1 + m2 * (mu2 * mu2 - 2.0 * mu2) },
+        m_aa: IsoProj { alpha: m1, beta: m1 * (mu1 * mu1 - 2.0 * mu1) + m2 * mu2 * mu2 + jl2 },
+        m_ab: IsoProj { alpha: 0.0, beta: m1 * mu1 * (1.0 - mu1) + m2 * mu2 * (1.0 - mu2) - jl2 },
+        m_bb: IsoProj { alpha: m2, beta: m1 * mu1 * mu1 + m2 * (mu2 * mu2 - 2.0 * mu2) + jl2 },
         bias_a,
         bias_b,
+        bias_spin_bus: -(s * (ja * s_rate.dot(w_bus))),
+        axial_inertia: ja,
     }
+}
+
+/// Angular momentum of the two parts about their own centres (e): `J_t omega_l +
+/// J_a (s . w_bus) s`, N m s; and their rotational kinetic energy
+/// `1/2 J_t |omega_l|^2 + 1/2 J_a (s . w_bus)^2`, J.
+pub fn part_spin(p: &StrutParams, k: &StrutKinematics, w_bus: &Vector3<f64>) -> (Vector3<f64>, f64) {
+    let jt = p.lower_inertia_kg_m2[0] + p.upper_inertia_kg_m2[0];
+    let ja = p.lower_inertia_kg_m2[1] + p.upper_inertia_kg_m2[1];
+    let sigma = k.dir.dot(w_bus);
+    (k.omega_strut * jt + k.dir * (ja * sigma), 0.5 * (jt * k.omega_strut.norm_squared() + ja * sigma * sigma))
 }
 
 /// Positions and velocities of the two parts' centres of mass (e):

@@ -11,7 +11,16 @@
 //!   `[strut]`: absent means 0.0, which the `StrutParams::default_*` functions
 //!   replaces by a value derived from the required keys;
 //! - in a `[[struts]]` entry, any key of `[strut]`: it overrides the shared value
-//!   for that strut only (the derived defaults then follow the strut's own values).
+//!   for that strut only (the derived defaults then follow the strut's own values);
+//! - `upper_inertia`, `lower_inertia` in `[strut]` or a `[[struts]]` entry: each part's
+//!   `[transverse, axial]` inertia about its own centre, kg m^2; absent means a slender
+//!   rod of the part's mass and twice its centre's distance from its joint
+//!   (`StrutParams::default_part_inertia_kg_m2`);
+//! - in a `[[cmgs]]` entry: `static_phase`, `dynamic_phase` (rad; absent: `rotor_phase`),
+//!   `harmonics` (an array of inline tables `{ order, static, dynamic, phase,
+//!   static_phase, dynamic_phase }`: `order` required, amplitudes in kg m and kg m^2
+//!   absent 0, `phase` the default of both phases, absent 0), `spin_misalignment` and
+//!   `gimbal_misalignment` (two angles, rad; absent `[0, 0]`).
 //!
 //! Unknown keys are refused. The reader only translates the file; every physical
 //! check is [`VipConfig::validate`]'s, so an onboard build filling the struct by
@@ -29,7 +38,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use vip_model::config::{
-    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
+    CmgClusterConfig, CmgConfig, ConfigError, RotorHarmonic, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
     UpPlatformConfig, Value, VipConfig,
 };
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
@@ -86,6 +95,8 @@ struct FileStrut {
     actuator_force_limit: Option<f64>,
     end_stop_stiffness: Option<f64>,
     end_stop_damping: Option<f64>,
+    upper_inertia: Option<[f64; 2]>,
+    lower_inertia: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -106,6 +117,8 @@ struct FileStrutEntry {
     actuator_force_limit: Option<f64>,
     end_stop_stiffness: Option<f64>,
     end_stop_damping: Option<f64>,
+    upper_inertia: Option<[f64; 2]>,
+    lower_inertia: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -127,6 +140,58 @@ struct FileCmgEntry {
     spin_axis_at_zero: [f64; 3],
     rotor_speed_rpm: f64,
     rotor_phase: f64,
+    static_phase: Option<f64>,
+    dynamic_phase: Option<f64>,
+    #[serde(default)]
+    harmonics: Vec<FileHarmonic>,
+    spin_misalignment: Option<[f64; 2]>,
+    gimbal_misalignment: Option<[f64; 2]>,
+}
+
+/// One entry of a `[[cmgs]]` entry's `harmonics`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileHarmonic {
+    order: f64,
+    #[serde(rename = "static")]
+    static_amplitude: Option<f64>,
+    dynamic: Option<f64>,
+    phase: Option<f64>,
+    static_phase: Option<f64>,
+    dynamic_phase: Option<f64>,
+}
+
+impl FileCmgEntry {
+    /// The CMG as the model holds it. More harmonics than the model holds leave
+    /// `harmonics.count` above `MAX_ROTOR_HARMONICS`, which validation refuses.
+    fn cmg(&self) -> CmgConfig {
+        let mut c = CmgConfig::nominal(
+            self.id,
+            vector(&self.position),
+            vector(&self.gimbal_axis),
+            vector(&self.spin_axis_at_zero),
+            self.rotor_speed_rpm,
+            self.rotor_phase,
+        );
+        c.static_phase_rad = self.static_phase.unwrap_or(self.rotor_phase);
+        c.dynamic_phase_rad = self.dynamic_phase.unwrap_or(self.rotor_phase);
+        for h in &self.harmonics {
+            let phase = h.phase.unwrap_or(0.0);
+            let line = RotorHarmonic {
+                order: h.order,
+                static_kg_m: h.static_amplitude.unwrap_or(0.0),
+                dynamic_kg_m2: h.dynamic.unwrap_or(0.0),
+                static_phase_rad: h.static_phase.unwrap_or(phase),
+                dynamic_phase_rad: h.dynamic_phase.unwrap_or(phase),
+            };
+            if !c.harmonics.push(line) {
+                c.harmonics.count = self.harmonics.len();
+            }
+        }
+        c.spin_misalignment_rad = self.spin_misalignment.unwrap_or([0.0; 2]);
+        c.gimbal_misalignment_rad = self.gimbal_misalignment.unwrap_or([0.0; 2]);
+        c
+    }
 }
 
 #[derive(Deserialize)]
@@ -178,6 +243,8 @@ impl FileStrutEntry {
             actuator_force_limit_n: 0.0,
             end_stop_stiffness_n_m: 0.0,
             end_stop_damping_n_s_m: 0.0,
+            upper_inertia_kg_m2: [0.0; 2],
+            lower_inertia_kg_m2: [0.0; 2],
         };
         let mut p = base;
         p.actuator_force_limit_n =
@@ -185,6 +252,14 @@ impl FileStrutEntry {
         p.end_stop_stiffness_n_m =
             self.end_stop_stiffness.or(s.end_stop_stiffness).unwrap_or_else(|| base.default_end_stop_stiffness_n_m());
         p.end_stop_damping_n_s_m = self.end_stop_damping.or(s.end_stop_damping).unwrap_or_else(|| base.default_end_stop_damping_n_s_m());
+        p.upper_inertia_kg_m2 = self
+            .upper_inertia
+            .or(s.upper_inertia)
+            .unwrap_or_else(|| StrutParams::default_part_inertia_kg_m2(base.upper_mass_kg, base.upper_length_m));
+        p.lower_inertia_kg_m2 = self
+            .lower_inertia
+            .or(s.lower_inertia)
+            .unwrap_or_else(|| StrutParams::default_part_inertia_kg_m2(base.lower_mass_kg, base.lower_length_m));
         p
     }
 
@@ -204,6 +279,8 @@ impl FileStrutEntry {
             "actuator_force_limit" => (self.actuator_force_limit.is_some(), s.actuator_force_limit.is_some()),
             "end_stop_stiffness" => (self.end_stop_stiffness.is_some(), s.end_stop_stiffness.is_some()),
             "end_stop_damping" => (self.end_stop_damping.is_some(), s.end_stop_damping.is_some()),
+            "upper_inertia" => (self.upper_inertia.is_some(), s.upper_inertia.is_some()),
+            "lower_inertia" => (self.lower_inertia.is_some(), s.lower_inertia.is_some()),
             _ => return None,
         };
         Some(if in_entry {
@@ -424,14 +501,7 @@ fn cmgs(file: &FileConfig, origin: &str) -> Result<[CmgConfig; NUM_CMGS], Config
     let cmgs: Vec<CmgConfig> = file
         .cmgs
         .iter()
-        .map(|g| CmgConfig {
-            id: g.id,
-            position_up_m: vector(&g.position),
-            gimbal_axis: vector(&g.gimbal_axis),
-            spin_axis_at_zero: vector(&g.spin_axis_at_zero),
-            rotor_speed_rpm: g.rotor_speed_rpm,
-            rotor_phase_rad: g.rotor_phase,
-        })
+        .map(FileCmgEntry::cmg)
         .collect();
     let n_cmgs = cmgs.len();
     cmgs.try_into().map_err(|_| {

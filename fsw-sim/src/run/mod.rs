@@ -36,7 +36,7 @@ use std::time::Instant;
 use anyhow::Context;
 use nalgebra::{UnitQuaternion, Vector3};
 use vip_fsw::SensorFrame;
-use vip_model::cmg::{CmgCluster, CmgState};
+use vip_model::cmg::{CmgCluster, CmgState, RotorPhasors};
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_model::dynamics::Evaluation;
 use vip_model::sensors::{Measurements, SensorSuite};
@@ -210,8 +210,8 @@ struct Loop<'a> {
     /// The rotor-band torque since the last row.
     band: Rms,
     /// Rotor phasor turns over h/2 and h.
-    half_turn: [(f64, f64); NUM_CMGS],
-    full_turn: [(f64, f64); NUM_CMGS],
+    half_turn: RotorPhasors,
+    full_turn: RotorPhasors,
     /// Nominal time of the last step begun, s.
     t_reached: f64,
 }
@@ -300,7 +300,7 @@ impl<'a> Loop<'a> {
         {
             self.target = q;
         }
-        let mut inputs = cmg_loads(&self.cluster, t, self.plant.state(), &self.gimbals);
+        let mut inputs = cmg_loads(&self.cluster, t, self.plant.state(), &self.gimbals, &self.rate_cmd);
         inputs.strut_actuator_n = self.strut_cmd;
         let eval = match self.plant.evaluate(&inputs) {
             Ok(e) => e,
@@ -365,10 +365,7 @@ impl<'a> Loop<'a> {
         // phasors turned on; any other time (a step split at a failure onset) directly.
         let t0 = self.plant.time_s();
         let p0 = cluster.rotor_phasors(t0);
-        let turn = |p: &[(f64, f64); 4], r: &[(f64, f64); 4]| {
-            core::array::from_fn(|j| (p[j].0 * r[j].0 - p[j].1 * r[j].1, p[j].1 * r[j].0 + p[j].0 * r[j].1))
-        };
-        let stages = [p0, turn(&p0, &self.half_turn), turn(&p0, &self.full_turn)];
+        let stages = [p0, p0.turned(&self.half_turn), p0.turned(&self.full_turn)];
         self.plant.step_coupled(h, &mut self.gimbals, |t, x, g| {
             let k = (t - t0) / h;
             let phasors = match k {
@@ -377,8 +374,9 @@ impl<'a> Loop<'a> {
                 _ if (k - 1.0).abs() < 1e-9 => stages[2],
                 _ => cluster.rotor_phasors(t),
             };
-            let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &x.up.omega_rad_s);
-            (Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() }, cluster.rate(g, &cmd))
+            let rate = cluster.rate(g, &cmd);
+            let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &rate.rate_rate, &x.up);
+            (Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() }, rate)
         })
     }
 
@@ -422,8 +420,10 @@ fn reference_error_deg(scn: &Scenario) -> f64 {
         .max(scn.slew.map_or(0.0, |s| Vector3::from(s.target_deg).norm()))
 }
 
-/// Loads on the up platform: CMG reaction torque plus rotor imbalance.
-fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState) -> Inputs {
-    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &x.up.omega_rad_s);
+/// Loads on the up platform: CMG reaction torque plus rotor imbalance, the gimbals
+/// under the held rate command `cmd`.
+fn cmg_loads(cluster: &CmgCluster, t: f64, x: &PlantState, g: &CmgState, cmd: &[f64; NUM_CMGS]) -> Inputs {
+    let accel = cluster.rate(g, cmd).rate_rate;
+    let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), g, &accel, &x.up);
     Inputs { force_up_n, torque_up_nm, ..Inputs::default() }
 }
