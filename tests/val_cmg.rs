@@ -19,8 +19,10 @@
 //!   separate them; the record is their common period, 12 s (1200, 1202, 1198, 1201
 //!   cycles), where a rectangular-window DFT has no leakage at all: every rotor falls
 //!   on its own bin and the bins are orthogonal. Expected per rotor (module doc): the
-//!   force's complex amplitude is `U_s Omega^2 e^{i phi} (g - i w)`, `w = g x s`, so its
-//!   amplitude `|c| / sqrt 2 = U_s Omega^2`.
+//!   force's complex amplitude is `U_s Omega^2 e^{i phi} (g - i w)`, `w = s x g` (the
+//!   direction turns from `g` towards `s x g`, about `+s`), so its amplitude
+//!   `|c| / sqrt 2 = U_s Omega^2`. (The sense itself is checked against the spin vector in
+//!   `val_imbalance`.)
 
 use core::convert::Infallible;
 
@@ -222,7 +224,7 @@ fn val_imbalance_spectrum() {
         let omega = c.rotor_speeds_rad_s()[j];
         let phi = c.rotor_phases_rad()[j];
         let g = c.gimbal_axes()[j];
-        let w = g.cross(&spin[j]);
+        let w = spin[j].cross(&g);
         let p = c.positions_up_m()[j];
         // e^{i phi} (g - i w) = (cos phi g + sin phi w) + i (sin phi g - cos phi w).
         let (er, ei) = (g * phi.cos() + w * phi.sin(), g * phi.sin() - w * phi.cos());
