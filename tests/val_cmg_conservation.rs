@@ -148,7 +148,9 @@ fn totals(cfg: &VipConfig, x: &PlantState, g: &CmgState, t: f64) -> (Vector3<f64
         let omega = cmg.rotor_speed_rpm * std::f64::consts::TAU / 60.0;
         let rate = g.gimbal_rate_rad_s[j];
         let lines = std::iter::once((1.0, c.static_imbalance_kg_m, c.dynamic_imbalance_kg_m2, cmg.static_phase_rad, cmg.dynamic_phase_rad))
-            .chain(cmg.harmonics.as_slice().iter().map(|l| (l.order, l.static_kg_m, l.dynamic_kg_m2, l.static_phase_rad, l.dynamic_phase_rad)));
+            .chain(
+                cmg.harmonics.as_slice().iter().map(|l| (l.order, l.static_kg_m, l.dynamic_kg_m2, l.static_phase_rad, l.dynamic_phase_rad)),
+            );
         let b_j = x.up.position_m + ru * cmg.position_up_m;
         for (order, us, ud, phi, psi) in lines {
             let w = s * (order * omega) + gax * rate;

@@ -145,7 +145,13 @@ fn val_imbalance_harmonic_in_the_spectrum() {
     cfg.cmg.cmgs[j].rotor_speed_rpm = 6000.0; // 100 Hz
     let u2 = 1e-7;
     let plain = CmgCluster::new(&cfg.cmg, true);
-    assert!(cfg.cmg.cmgs[j].harmonics.push(RotorHarmonic { order: 2.0, static_kg_m: u2, dynamic_kg_m2: 1e-9, static_phase_rad: 0.3, dynamic_phase_rad: 0.3 }));
+    assert!(cfg.cmg.cmgs[j].harmonics.push(RotorHarmonic {
+        order: 2.0,
+        static_kg_m: u2,
+        dynamic_kg_m2: 1e-9,
+        static_phase_rad: 0.3,
+        dynamic_phase_rad: 0.3
+    }));
     cfg.validate().expect("valid");
     let c = CmgCluster::new(&cfg.cmg, true);
     // 1 s at 10 kHz: whole periods of 100 Hz and 200 Hz, on bins 100 and 200.
@@ -157,7 +163,9 @@ fn val_imbalance_harmonic_in_the_spectrum() {
     let amp = |(re, im): (Vector3<f64>, Vector3<f64>)| ((re.norm_squared() + im.norm_squared()) / 2.0).sqrt();
     let (a1, a2, a2_plain) = (amp(bin(&force, 100)), amp(bin(&force, 200)), amp(bin(&plain_force, 200)));
     let (w1, w2) = (cfg.cmg.static_imbalance_kg_m * omega * omega, u2 * (2.0 * omega).powi(2));
-    println!("line at 100 Hz {a1:.6e} N (U_s Omega^2 = {w1:.6e}), at 200 Hz {a2:.6e} N (U_2 (2 Omega)^2 = {w2:.6e}), without the harmonic {a2_plain:.1e} N");
+    println!(
+        "line at 100 Hz {a1:.6e} N (U_s Omega^2 = {w1:.6e}), at 200 Hz {a2:.6e} N (U_2 (2 Omega)^2 = {w2:.6e}), without the harmonic {a2_plain:.1e} N"
+    );
     assert!((a1 - w1).abs() < 1e-9 * w1);
     assert!((a2 - w2).abs() < 1e-9 * w2);
     assert!(a2_plain < 1e-12 * w2);
@@ -230,15 +238,23 @@ fn val_imbalance_keys_are_validated() {
     let bad = |from: &str, to: &str, parts: &[&str]| {
         let t = text.replacen(from, to, 1);
         assert_ne!(t, text);
-        let m = fsw_sim::input::config::parse_config(&t, "bad.toml").err().expect("refused").to_string();
+        let m = fsw_sim::input::config::parse_config(&t, "bad.toml").expect_err("refused").to_string();
         println!("{m}");
         for p in parts {
             assert!(m.contains(p), "`{p}` not in: {m}");
         }
     };
     let entry = "rotor_phase = 0.5\n";
-    bad(entry, "rotor_phase = 0.5\nharmonics = [{ order = 0.0, static = 1e-7 }]\n", &["bad.toml", "cmgs[1].harmonics[0].order = 0", "greater than zero", "id = 2"]);
-    bad(entry, "rotor_phase = 0.5\nharmonics = [{ order = 2.0, static = -1e-7 }]\n", &["cmgs[1].harmonics[0].static = -0.0000001", "must not be negative"]);
+    bad(
+        entry,
+        "rotor_phase = 0.5\nharmonics = [{ order = 0.0, static = 1e-7 }]\n",
+        &["bad.toml", "cmgs[1].harmonics[0].order = 0", "greater than zero", "id = 2"],
+    );
+    bad(
+        entry,
+        "rotor_phase = 0.5\nharmonics = [{ order = 2.0, static = -1e-7 }]\n",
+        &["cmgs[1].harmonics[0].static = -0.0000001", "must not be negative"],
+    );
     bad(entry, "rotor_phase = 0.5\nharmonics = [{ order = 2.0, statik = 1e-7 }]\n", &["statik"]);
     bad(
         entry,

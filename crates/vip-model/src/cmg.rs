@@ -145,7 +145,6 @@ impl OdeState for CmgState {
     }
 }
 
-
 /// Normalises `v`, or returns it unchanged if it is (nearly) zero.
 fn unit_or_self(v: &Vector3<f64>) -> Vector3<f64> {
     v.try_normalize(1e-12).unwrap_or(*v)

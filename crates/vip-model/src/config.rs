@@ -199,7 +199,14 @@ impl RotorHarmonics {
 impl CmgConfig {
     /// A CMG with both imbalance phases at `rotor_phase_rad`, no harmonics and no
     /// installation error.
-    pub fn nominal(id: u8, position_up_m: Vector3<f64>, gimbal_axis: Vector3<f64>, spin_axis_at_zero: Vector3<f64>, rotor_speed_rpm: f64, rotor_phase_rad: f64) -> Self {
+    pub fn nominal(
+        id: u8,
+        position_up_m: Vector3<f64>,
+        gimbal_axis: Vector3<f64>,
+        spin_axis_at_zero: Vector3<f64>,
+        rotor_speed_rpm: f64,
+        rotor_phase_rad: f64,
+    ) -> Self {
         Self {
             id,
             position_up_m,

@@ -38,8 +38,8 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use vip_model::config::{
-    CmgClusterConfig, CmgConfig, ConfigError, RotorHarmonic, ControllerConfig, Key, Reason, RigidBodyConfig, SensorConfig, StrutConfig, StrutParams,
-    UpPlatformConfig, Value, VipConfig,
+    CmgClusterConfig, CmgConfig, ConfigError, ControllerConfig, Key, Reason, RigidBodyConfig, RotorHarmonic, SensorConfig, StrutConfig,
+    StrutParams, UpPlatformConfig, Value, VipConfig,
 };
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 
@@ -498,11 +498,7 @@ fn cmgs(file: &FileConfig, origin: &str) -> Result<[CmgConfig; NUM_CMGS], Config
     if file.cmgs.len() > NUM_CMGS {
         return Err(ConfigFileError::TooManyCmgs { origin: origin.to_owned(), count: file.cmgs.len(), limit: NUM_CMGS });
     }
-    let cmgs: Vec<CmgConfig> = file
-        .cmgs
-        .iter()
-        .map(FileCmgEntry::cmg)
-        .collect();
+    let cmgs: Vec<CmgConfig> = file.cmgs.iter().map(FileCmgEntry::cmg).collect();
     let n_cmgs = cmgs.len();
     cmgs.try_into().map_err(|_| {
         // Fewer than NUM_CMGS: the fixed-size model cannot hold the cluster, so it is
