@@ -403,23 +403,8 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
     let free: Vec<u8> = failures.iter().filter(|f| f.kind == FailureKind::Fractured).map(|f| f.strut).collect();
     let beyond: Vec<usize> = (0..cfg.n_struts()).filter(|&i| linear.peak_travel_m[i] > stroke[i] && !free.contains(&id(i))).collect();
     let fractured: Vec<u8> = failures.iter().filter(|f| f.kind == FailureKind::FracturedCaptive).map(|f| f.strut).collect();
-    if linear.zero_poles > 0 {
-        notes.push(format!(
-            "{} closed-loop poles at zero: a mechanism of the platform that no strut resists; the loop cannot hold it, it only \
-             drifts",
-            linear.zero_poles
-        ));
-    }
+    travel_notes(cfg, &linear, &beyond, opts, &mut notes);
     let on_stops: Vec<u8> = beyond.iter().map(|&i| id(i)).filter(|s| fractured.contains(s)).collect();
-    for &i in &beyond {
-        notes.push(format!(
-            "the linear response from a {:?} deg error needs {:.1} mm of travel on strut {}, beyond its {:.1} mm stroke",
-            opts.initial_error_deg,
-            1e3 * linear.peak_travel_m[i],
-            id(i),
-            1e3 * stroke[i]
-        ));
-    }
     let linear_range: Vec<f64> = cfg.struts.iter().map(|s| LINEAR_TRAVEL_FRACTION * cfg.natural_length_m(s)).collect();
     // A mechanism nothing bounds (eq. 2) leaves the loop drifting: not stabilised.
     let unbounded = !free.is_empty() && linear.zero_poles > 0;
@@ -436,15 +421,13 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
         beyond.iter().filter(|&&i| fractured.contains(&id(i)) && stroke[i] > linear_range[i]).map(|&i| id(i)).collect();
     let (stable, regime, end_stop) = if !far_stops.is_empty() {
         notes.push(format!(
-            "the end stops of fractured strut(s) {far_stops:?} lie beyond {:.0} % of the strut length: the platform leaves the range              of the linear model before they engage, and the attitude is not held",
+            "the end stops of fractured strut(s) {far_stops:?} lie beyond {:.0} % of the strut length: the platform leaves the range \
+             of the linear model before they engage, and the attitude is not held",
             100.0 * LINEAR_TRAVEL_FRACTION
         ));
         (false, "beyond-linear", None)
     } else if !on_stops.is_empty() {
-        let mut stop_opts = lin_opts.clone();
-        stop_opts.stops_engaged = on_stops.clone();
-        let stop_ss = state_space(cfg, failures, &stop_opts)?;
-        let e = analyse_loop(&stop_ss, cfg, &k, opts)?;
+        let e = end_stop_loop(cfg, failures, &lin_opts, &k, opts, &on_stops)?;
         let ok = e.unstable_poles == 0 && e.zero_poles == 0;
         notes.push(format!(
             "fractured strut(s) {on_stops:?} reach their end stops, and the contacts pass the torque the mechanism cannot: with the contact linearised the loop is {}",
@@ -477,6 +460,42 @@ pub fn margins(cfg: &VipConfig, params: &FswParams<f64>, failures: &[FailureSpec
         stroke_m: stroke,
         notes,
     })
+}
+
+/// The notes on the linear response: zero poles (a mechanism), struts whose travel
+/// passes their stroke.
+fn travel_notes(cfg: &VipConfig, linear: &LoopAnalysis, beyond: &[usize], opts: &MarginOptions, notes: &mut Vec<String>) {
+    if linear.zero_poles > 0 {
+        notes.push(format!(
+            "{} closed-loop poles at zero: a mechanism of the platform that no strut resists; the loop cannot hold it, it only \
+             drifts",
+            linear.zero_poles
+        ));
+    }
+    for &i in beyond {
+        notes.push(format!(
+            "the linear response from a {:?} deg error needs {:.1} mm of travel on strut {}, beyond its {:.1} mm stroke",
+            opts.initial_error_deg,
+            1e3 * linear.peak_travel_m[i],
+            cfg.struts[i].id,
+            1e3 * cfg.struts[i].params.stroke_limit_m
+        ));
+    }
+}
+
+/// The loop with the captive fractured struts `on_stops` on their end stops (the contact
+/// linearised, [`LinearOptions::stops_engaged`]).
+fn end_stop_loop(
+    cfg: &VipConfig,
+    failures: &[FailureSpec],
+    lin_opts: &LinearOptions,
+    k: &LoopConstants,
+    opts: &MarginOptions,
+    on_stops: &[u8],
+) -> anyhow::Result<LoopAnalysis> {
+    let mut stop_opts = lin_opts.clone();
+    stop_opts.stops_engaged = on_stops.to_vec();
+    analyse_loop(&state_space(cfg, failures, &stop_opts)?, cfg, k, opts)
 }
 
 /// Nominal and every single-strut failure (fractured, fractured-captive, then stuck, by
