@@ -20,7 +20,7 @@
 //! sensors sample the plant, the flight software steps once and its gimbal-rate
 //! command is held until the next tick (zero-order hold). The figures of merit are
 //! sampled at the base tick; a [`Row`] goes to the caller's [`RowSink`] at the output
-//! rate (capped at the base tick rate). The loop writes no files: `crate::output`
+//! rate (capped at the base tick rate). The loop writes no files: `output` (above this layer)
 //! holds the sink that writes `timeseries.csv`, and [`Summary::write`] the summary.
 //!
 //! Before the loop, [`prepare`] checks the step against the dynamics and computes the
@@ -87,7 +87,7 @@ pub struct Row {
     pub rate_jitter_rad_s: f64,
 }
 
-/// Where the rows of a run go (`crate::output::timeseries::TimeseriesWriter` writes
+/// Where the rows of a run go (`output::timeseries::TimeseriesWriter`, a layer above, writes
 /// `timeseries.csv`; a `Vec<Row>` keeps them in memory). An error ends the run with it.
 pub trait RowSink {
     /// Before the first tick, after the set-up: the number of struts of every row.
