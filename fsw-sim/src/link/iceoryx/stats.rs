@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use vip_msgs::EventEntry;
 
-use crate::link::timing::TimingFigures;
+use crate::link::timing::{RoundTripUs, TimingFigures};
 
 /// Lockstep or real time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -75,6 +75,12 @@ fn json<T: Serialize>(x: &T) -> String {
     serde_json::to_string(x).unwrap_or_default()
 }
 
+/// `median M us, p99 P us, max X us`, the numbers as the JSON writes them: the report
+/// and the terminal line say the same.
+fn round_trip(rt: &RoundTripUs) -> String {
+    format!("median {} us, p99 {} us, max {} us", json(&rt.median), json(&rt.p99), json(&rt.max))
+}
+
 impl SilStats {
     /// The report's section on the link.
     pub fn report_section(&self) -> String {
@@ -85,14 +91,7 @@ impl SilStats {
             "\n## Software in the loop\n\nFlight software in a separate process over iceoryx2, {mode} mode, link `{}`.\n\n",
             self.link.tag
         );
-        s += &format!(
-            "- ticks: {}, {:.0} ticks/s\n- round trip (frame out to command in): median {} us, p99 {} us, max {} us\n",
-            t.ticks,
-            t.ticks_per_s,
-            json(&rt.median),
-            json(&rt.p99),
-            json(&rt.max)
-        );
+        s += &format!("- ticks: {}, {:.0} ticks/s\n- round trip (frame out to command in): {}\n", t.ticks, t.ticks_per_s, round_trip(rt));
         if let Some(p) = &t.paced {
             s += &format!(
                 "- paced at {} us, deadline {} us: {} deadline misses, {} late replies, release jitter max {:.1} us\n\n| release jitter | ticks |\n|---|---|\n",
@@ -121,14 +120,7 @@ impl SilStats {
     pub fn one_line(&self) -> String {
         let t = &self.timing;
         let rt = &t.round_trip_us;
-        let mut s = format!(
-            "sil: {} ticks, {:.0} ticks/s, round trip median {} us, p99 {} us, max {} us",
-            t.ticks,
-            t.ticks_per_s,
-            json(&rt.median),
-            json(&rt.p99),
-            json(&rt.max)
-        );
+        let mut s = format!("sil: {} ticks, {:.0} ticks/s, round trip {}", t.ticks, t.ticks_per_s, round_trip(rt));
         if let Some(p) = &t.paced {
             s += &format!(", {} deadline misses, release jitter max {:.1} us", p.deadline_misses, p.release_jitter_max_us);
         }
