@@ -63,6 +63,8 @@ pub enum Severity {
 /// | `Overrun` | ticks missed | 0 |
 /// | `EstimatorRejected` | what: 1 gyro implausible, 2 star outlier (gated), 3 star malformed | gyro: the reading, rad/s; star outlier: its normalised innovation, sigmas; else 0 |
 /// | `EstimatorStatus` | new status ([`crate::estimator::EstimateStatus::code`]) | old status |
+/// | `SensorIsolated` | finding ([`crate::sensor_ref::SensorFinding::code`]); `strut` is the sensor's code | the size of what was found (sensor units), or 0 |
+/// | `CmgFault` | finding ([`crate::sensor_ref::CmgFinding::code`]); `strut` is the CMG's id | the size of what was found (rad/s), or 0 |
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(u8)]
 pub enum EventCode {
@@ -88,11 +90,16 @@ pub enum EventCode {
     EstimatorRejected = 9,
     /// The attitude estimate's status changed (valid, gyro-only, stale).
     EstimatorStatus = 10,
+    /// A sensor's fault was isolated: `strut` carries the sensor's code
+    /// ([`crate::sensor_ref::SensorRef::code`]), not a strut id.
+    SensorIsolated = 11,
+    /// A CMG's fault was isolated: `strut` carries the CMG's 1-based id.
+    CmgFault = 12,
 }
 
 impl EventCode {
     /// Every code, for decoders.
-    pub const ALL: [EventCode; 10] = [
+    pub const ALL: [EventCode; 12] = [
         EventCode::FaultDetected,
         EventCode::FaultIsolated,
         EventCode::FaultCleared,
@@ -103,6 +110,8 @@ impl EventCode {
         EventCode::Overrun,
         EventCode::EstimatorRejected,
         EventCode::EstimatorStatus,
+        EventCode::SensorIsolated,
+        EventCode::CmgFault,
     ];
 
     /// The wire code.
@@ -128,6 +137,8 @@ impl EventCode {
             EventCode::Overrun => "overrun",
             EventCode::EstimatorRejected => "estimator-rejected",
             EventCode::EstimatorStatus => "estimator-status",
+            EventCode::SensorIsolated => "sensor-isolated",
+            EventCode::CmgFault => "cmg-fault",
         }
     }
 }

@@ -45,6 +45,7 @@ pub mod fdi;
 pub mod frame;
 pub mod params;
 pub mod reconfig;
+pub mod sensor_ref;
 pub mod steering;
 #[cfg(test)]
 mod test_support;
@@ -57,6 +58,7 @@ pub use fdi::{FaultKind, FdiParamError, FdiParams, SensorFaultKind, StrutDecisio
 pub use frame::{ActuatorCommand, Mode, SensorFrame};
 pub use params::{CmgParams, EstimatorLimits, FswParams, ParamError};
 pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
+pub use sensor_ref::{CmgFinding, SensorFinding, SensorRef};
 pub use steering::{CmgSteering, SteeringError, SteeringOutput};
 
 /// The baseline controller in single precision (the onboard build).

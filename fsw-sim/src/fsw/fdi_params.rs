@@ -4,10 +4,10 @@
 use std::fmt;
 
 use nalgebra::RealField;
-use vip_fsw::EstimateStatus;
 use vip_fsw::consts::MAX_STRUTS;
 use vip_fsw::events::{Event, EventCode, NO_STRUT};
 use vip_fsw::fdi::{DitherParams, FaultKind, FdiParams, SensorFaultKind, StrutFdiParams};
+use vip_fsw::{CmgFinding, EstimateStatus, SensorFinding, SensorRef};
 use vip_model::VipConfig;
 
 /// Suggested dither amplitude, N: large enough that a failed strut's residual clears
@@ -84,6 +84,22 @@ pub fn fdi_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64)
     p
 }
 
+/// The name a sensor has in scenario files (`vip_model::sensors::SensorId`): `bus-gyro`,
+/// `load-cell-3`, `gimbal-rate-2`, ...
+pub fn sensor_name(s: SensorRef) -> String {
+    use vip_model::sensors::SensorId as Id;
+    match s {
+        SensorRef::BusGyro => Id::BusGyro,
+        SensorRef::UpGyro => Id::UpGyro,
+        SensorRef::StarTracker => Id::StarTracker,
+        SensorRef::LoadCell(i) => Id::LoadCell(i),
+        SensorRef::Length(i) => Id::Length(i),
+        SensorRef::GimbalAngle(j) => Id::GimbalAngle(j),
+        SensorRef::GimbalRate(j) => Id::GimbalRate(j),
+    }
+    .to_string()
+}
+
 /// An event as text, e.g. `t=0.5240 s tick 524 critical fault-isolated strut 3: fractured (load-cell statistic 4.1)`.
 pub struct EventText<'a> {
     /// The event.
@@ -97,8 +113,11 @@ impl fmt::Display for EventText<'_> {
         let e = self.event;
         let t = e.tick as f64 / self.base_rate_hz;
         write!(f, "t={t:.4} s tick {} {} {}", e.tick, e.severity.name(), e.code.name())?;
-        if e.strut != NO_STRUT {
-            write!(f, " strut {}", e.strut)?;
+        match e.code {
+            EventCode::SensorIsolated => write!(f, " {}", SensorRef::from_code(e.strut).map_or("unknown-sensor".into(), sensor_name))?,
+            EventCode::CmgFault => write!(f, " cmg {}", e.strut)?,
+            _ if e.strut != NO_STRUT => write!(f, " strut {}", e.strut)?,
+            _ => {}
         }
         let [a, b] = e.values;
         let code = |x: f64| if (0.0..=255.0).contains(&x) { x as u8 } else { 0 };
@@ -126,6 +145,10 @@ impl fmt::Display for EventText<'_> {
                 let name = |x: f64| EstimateStatus::from_code(code(x)).map_or("unknown", EstimateStatus::name);
                 write!(f, ": estimate {} -> {}", name(b), name(a))
             }
+            EventCode::SensorIsolated => {
+                write!(f, ": {} ({b})", SensorFinding::from_code(code(a)).map_or("unknown finding", SensorFinding::name))
+            }
+            EventCode::CmgFault => write!(f, ": {} ({b})", CmgFinding::from_code(code(a)).map_or("unknown finding", CmgFinding::name)),
         }
     }
 }

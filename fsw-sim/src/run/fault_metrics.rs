@@ -29,13 +29,14 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use vip_fsw::FaultKind;
 use vip_fsw::events::EventCode;
+use vip_fsw::{CmgFinding, FaultKind, SensorFinding, SensorRef};
 use vip_model::Failure;
 use vip_model::dynamics::Evaluation;
 use vip_msgs::TelemetryMsg;
 
 use crate::analysis::mechanism::Mechanism;
+use crate::fsw::fdi_params::sensor_name;
 use crate::run::metrics::{Rms, WINDOW_FRACTION};
 use crate::run::summary::nan_if_null;
 
@@ -67,6 +68,43 @@ pub struct FalseAlarm {
     /// event (a failed strut isolated under another name); absent for a healthy strut.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failed_as: Option<String>,
+}
+
+/// One isolated sensor fault of a sensor that has a scenario fault at or before it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorDetection {
+    /// The sensor, as named in scenario files (`load-cell-3`, `bus-gyro`, ...).
+    pub sensor: String,
+    /// What the flight software found (`vip_fsw::SensorFinding::name`).
+    pub kind: String,
+    /// Onset of the scenario's fault, s.
+    pub onset_s: f64,
+    /// Tick time of the isolation, s.
+    pub detected_s: f64,
+}
+
+/// One isolated CMG fault of a CMG that has a scenario failure at or before it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CmgDetection {
+    /// CMG id, 1 to 4.
+    pub cmg: u8,
+    /// What the flight software found (`vip_fsw::CmgFinding::name`).
+    pub kind: String,
+    /// Onset of the scenario's failure, s.
+    pub onset_s: f64,
+    /// Tick time of the isolation, s.
+    pub detected_s: f64,
+}
+
+/// An isolation of a sensor or CMG without a scenario fault at or before it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnitFalseAlarm {
+    /// The sensor's name or `cmg-N`.
+    pub unit: String,
+    /// What the flight software found.
+    pub kind: String,
+    /// When, s.
+    pub at_s: f64,
 }
 
 /// The FDI's kind `isolated` names the scenario's kind `failed`.
@@ -109,6 +147,16 @@ pub struct FaultFigures {
     pub end_stop_contacts: Contacts,
     /// Lost axes.
     pub lost_axes: Vec<LostAxis>,
+    /// Sensor faults isolated (the first isolation of each faulty sensor after its onset).
+    #[serde(default)]
+    pub sensor_detections: Vec<SensorDetection>,
+    /// CMG faults isolated (the first isolation of each failed CMG after its onset).
+    #[serde(default)]
+    pub cmg_detections: Vec<CmgDetection>,
+    /// Sensor or CMG isolations without a scenario fault of that unit at or before them
+    /// (a repeat of a detected unit is not listed).
+    #[serde(default)]
+    pub unit_false_alarms: Vec<UnitFalseAlarm>,
     /// RMS of the error without the lost axes, last 20 %, deg.
     #[serde(deserialize_with = "nan_if_null")]
     pub controllable_pointing_error_rms_deg: f64,
@@ -135,6 +183,13 @@ pub struct FaultTracker {
     tick_s: f64,
     detections: Vec<Detection>,
     false_alarms: Vec<FalseAlarm>,
+    /// The scenario's sensor faults: (sensor name, onset s).
+    sensor_onsets: Vec<(String, f64)>,
+    /// The scenario's CMG failures: (CMG id, onset s).
+    cmg_onsets: Vec<(u8, f64)>,
+    sensor_detections: Vec<SensorDetection>,
+    cmg_detections: Vec<CmgDetection>,
+    unit_false_alarms: Vec<UnitFalseAlarm>,
     contacts: Contacts,
     in_contact: bool,
     last_detection_s: Option<f64>,
@@ -157,6 +212,11 @@ impl FaultTracker {
             tick_s,
             detections: Vec::new(),
             false_alarms: Vec::new(),
+            sensor_onsets: Vec::new(),
+            cmg_onsets: Vec::new(),
+            sensor_detections: Vec::new(),
+            cmg_detections: Vec::new(),
+            unit_false_alarms: Vec::new(),
             contacts: Contacts::default(),
             in_contact: false,
             last_detection_s: None,
@@ -168,10 +228,52 @@ impl FaultTracker {
         }
     }
 
+    /// The scenario's sensor faults: `(sensor name, onset s)`.
+    pub fn with_sensor_faults(mut self, onsets: Vec<(String, f64)>) -> Self {
+        self.sensor_onsets = onsets;
+        self
+    }
+
+    /// The scenario's CMG failures: `(CMG id, onset s)`.
+    pub fn with_cmg_failures(mut self, onsets: Vec<(u8, f64)>) -> Self {
+        self.cmg_onsets = onsets;
+        self
+    }
+
+    /// A `SensorIsolated` or `CmgFault` event at `t` s.
+    fn unit_event(&mut self, t: f64, code: u8, unit: u8, finding: f64) {
+        let finding = if (0.0..=255.0).contains(&finding) { finding as u8 } else { 0 };
+        if code == EventCode::SensorIsolated.code() {
+            let kind = SensorFinding::from_code(finding).map_or("unknown", SensorFinding::name).to_string();
+            let sensor = SensorRef::from_code(unit).map_or_else(|| format!("sensor-{unit:#04x}"), sensor_name);
+            if self.sensor_detections.iter().any(|d| d.sensor == sensor) {
+                return;
+            }
+            match self.sensor_onsets.iter().filter(|(s, at)| *s == sensor && t + 1e-9 >= *at).map(|(_, at)| *at).reduce(f64::min) {
+                Some(onset_s) => self.sensor_detections.push(SensorDetection { sensor, kind, onset_s, detected_s: t }),
+                None => self.unit_false_alarms.push(UnitFalseAlarm { unit: sensor, kind, at_s: t }),
+            }
+        } else if code == EventCode::CmgFault.code() {
+            let kind = CmgFinding::from_code(finding).map_or("unknown", CmgFinding::name).to_string();
+            if self.cmg_detections.iter().any(|d| d.cmg == unit) {
+                return;
+            }
+            match self.cmg_onsets.iter().filter(|(c, at)| *c == unit && t + 1e-9 >= *at).map(|(_, at)| *at).reduce(f64::min) {
+                Some(onset_s) => self.cmg_detections.push(CmgDetection { cmg: unit, kind, onset_s, detected_s: t }),
+                None => self.unit_false_alarms.push(UnitFalseAlarm { unit: format!("cmg-{unit}"), kind, at_s: t }),
+            }
+        }
+    }
+
     /// The telemetry of the tick at `t_s`.
     pub fn telemetry(&mut self, t_s: f64, tm: &TelemetryMsg) {
         for e in tm.events() {
-            if u8::try_from(e.code).ok() != Some(EventCode::FaultIsolated.code()) {
+            let code = u8::try_from(e.code).ok();
+            if code == Some(EventCode::SensorIsolated.code()) || code == Some(EventCode::CmgFault.code()) {
+                self.unit_event(e.tick as f64 * self.tick_s, code.unwrap_or(0), e.strut, e.values[0]);
+                continue;
+            }
+            if code != Some(EventCode::FaultIsolated.code()) {
                 continue;
             }
             // The kind's wire code, carried exactly as a small whole number.
@@ -246,6 +348,9 @@ impl FaultTracker {
             false_alarms: self.false_alarms,
             end_stop_contacts: self.contacts,
             lost_axes: self.lost,
+            sensor_detections: self.sensor_detections,
+            cmg_detections: self.cmg_detections,
+            unit_false_alarms: self.unit_false_alarms,
             controllable_pointing_error_rms_deg: self.controllable.value(),
             controllable_pointing_error_max_deg: self.max,
             lost_axis_error_max_deg: self.lost_max,

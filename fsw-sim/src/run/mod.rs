@@ -260,7 +260,8 @@ impl<'a> Loop<'a> {
             gimbals: CmgState::default(),
             sensors,
             metrics: Metrics::new(scn.duration_s, base_hz),
-            faults: FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz),
+            faults: FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz)
+                .with_sensor_faults(scn.sensor_faults.iter().map(|f| (f.sensor.to_string(), f.at_s)).collect()),
             contacts,
             per_tick,
             // Rows are written at base ticks: the output rate is capped at the monitor rate.

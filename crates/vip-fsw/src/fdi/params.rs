@@ -1,0 +1,320 @@
+//! The strut FDI's parameters: the struts as the FDI sees them, the noise model, the
+//! windows, the thresholds derived from them (equations in the [parent module](super))
+//! and the dither; their validation.
+
+use core::fmt;
+
+use nalgebra::RealField;
+
+use super::{c, from_usize};
+use crate::consts::{
+    FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, FDI_SUGGESTED_CORRELATION_INFLATION, FDI_SUGGESTED_TAIL_EXPONENT, MAX_STRUTS, MIN_STRUTS,
+};
+
+/// One strut as the FDI sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrutFdiParams<T> {
+    /// Axial stiffness `k`, N/m.
+    pub stiffness_n_m: T,
+    /// Axial damping `c`, N s/m.
+    pub damping_n_s_m: T,
+    /// Natural length `l0`, m.
+    pub natural_length_m: T,
+    /// Stroke before the end stops, `+/-` m.
+    pub stroke_limit_m: T,
+    /// Saturation of the actuator force, `+/-` N.
+    pub actuator_force_limit_n: T,
+}
+
+impl<T: RealField + Copy> Default for StrutFdiParams<T> {
+    fn default() -> Self {
+        let z = T::zero();
+        Self { stiffness_n_m: z, damping_n_s_m: z, natural_length_m: z, stroke_limit_m: z, actuator_force_limit_n: z }
+    }
+}
+
+/// The dither through the strut actuators (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DitherParams<T> {
+    /// Amplitude `A`, N (0: no dither).
+    pub amplitude_n: T,
+    /// Period `P`, base ticks (>= 3).
+    pub period_ticks: u32,
+}
+
+/// Everything the FDI needs. Build with [`FdiParams::suggested`] (thresholds derived
+/// from the noise) and check with [`FdiParams::validate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FdiParams<T> {
+    /// Struts in use, `MIN_STRUTS..=MAX_STRUTS`.
+    pub n_struts: u8,
+    /// The struts (first `n_struts` used).
+    pub struts: [StrutFdiParams<T>; MAX_STRUTS],
+    /// Strut sample rate = the rate the FDI is stepped at, Hz.
+    pub sample_rate_hz: T,
+    /// Length encoder noise, 1 sigma, m.
+    pub length_noise_m: T,
+    /// Load cell noise, 1 sigma, N.
+    pub force_noise_n: T,
+    /// Bound on the sensors' scale-factor error, as a fraction of the measured force
+    /// (0: none): a residual sample whose load cell reads `f` counts with the variance
+    /// `sigma_r^2 + (scale_error f)^2` (module docs).
+    pub scale_error: T,
+    /// Residual window `W`, ticks, `2..=FDI_MAX_WINDOW`.
+    pub residual_window_ticks: usize,
+    /// Isolation window `K`, fresh samples, `3..=FDI_MAX_WINDOW`.
+    pub isolation_window_ticks: usize,
+    /// Consecutive failed tests to detect, `D >= 1`.
+    pub debounce_ticks: u32,
+    /// Ticks without a fresh strut sample before the sensors are stale, >= 1.
+    pub stale_limit_ticks: u32,
+    /// Tail exponent `x` the thresholds were derived from (telemetry of the design).
+    pub tail_exponent: T,
+    /// Correlation inflation `alpha` the residual thresholds were derived with.
+    pub correlation_inflation: T,
+    /// Energy threshold `E_thr` (dimensionless).
+    pub energy_threshold: T,
+    /// Matched-filter threshold `z_thr`, sigmas.
+    pub matched_threshold: T,
+    /// Zero-force threshold on `sum f^2 / sigma_f^2` over `K` samples.
+    pub zero_force_threshold: T,
+    /// Frozen-length threshold on `sum (l - l_mean)^2 / sigma_l^2` over `K` samples.
+    pub frozen_length_threshold: T,
+    /// `|l - l0|` beyond `stroke_limit_m + this` is a sensor fault, m.
+    pub length_range_margin_m: T,
+    /// `|f|` beyond this is a sensor fault, N.
+    pub force_range_max_n: T,
+    /// The known dither through the strut actuators that makes the failures
+    /// observable (amplitude N, period base ticks; see the [module docs](self)).
+    pub dither: DitherParams<T>,
+}
+
+/// Why FDI parameters were refused. `name` is the field, as written in [`FdiParams`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FdiParamError {
+    /// NaN or infinite.
+    NotFinite {
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
+        name: &'static str,
+    },
+    /// Must be strictly positive.
+    NotPositive {
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
+        name: &'static str,
+    },
+    /// Must not be negative.
+    Negative {
+        /// Path of the offending field in [`FdiParams`], e.g. `"force_noise_n"` or
+        /// `"dither.amplitude_n"`.
+        name: &'static str,
+    },
+    /// A field of strut index `strut` (0-based) is not finite or not in range.
+    BadStrut {
+        /// Strut index, 0-based.
+        strut: u8,
+        /// The field of [`StrutFdiParams`].
+        name: &'static str,
+    },
+    /// `n_struts` outside `MIN_STRUTS..=MAX_STRUTS`.
+    StrutCount,
+    /// A window or count outside its range.
+    OutOfRange {
+        /// Path of the offending field in [`FdiParams`], e.g. `"residual_window_ticks"`
+        /// or `"dither.period_ticks"`.
+        name: &'static str,
+    },
+    /// The dither amplitude exceeds a strut's actuator limit.
+    DitherAboveActuatorLimit,
+}
+
+impl fmt::Display for FdiParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FdiParamError::NotFinite { name } => write!(f, "{name}: must be finite"),
+            FdiParamError::NotPositive { name } => write!(f, "{name}: must be greater than zero"),
+            FdiParamError::Negative { name } => write!(f, "{name}: must not be negative"),
+            FdiParamError::BadStrut { strut, name } => write!(f, "struts[{strut}].{name}: must be finite and positive"),
+            FdiParamError::StrutCount => write!(f, "n_struts: must be {MIN_STRUTS} to {MAX_STRUTS}"),
+            FdiParamError::OutOfRange { name } => write!(f, "{name}: out of range (windows 2 or 3 to {FDI_MAX_WINDOW}, counts >= 1)"),
+            FdiParamError::DitherAboveActuatorLimit => write!(f, "dither.amplitude_n: exceeds a strut's actuator_force_limit_n"),
+        }
+    }
+}
+
+impl core::error::Error for FdiParamError {}
+
+/// Laurent-Massart chi-square tail bound: `P(chi2_n > n + 2 sqrt(n x) + 2 x) <= exp(-x)`,
+/// with the deviation terms scaled by `inflation`.
+pub fn chi_square_bound<T: RealField + Copy>(dof: usize, tail_exponent: T, inflation: T) -> T {
+    let n = from_usize::<T>(dof);
+    let two = c::<T>(2.0);
+    n + inflation * (two * (n * tail_exponent).sqrt() + two * tail_exponent)
+}
+
+fn check<T: RealField + Copy>(x: T, name: &'static str, positive: bool) -> Result<(), FdiParamError> {
+    if !x.is_finite() {
+        Err(FdiParamError::NotFinite { name })
+    } else if positive && x <= T::zero() {
+        Err(FdiParamError::NotPositive { name })
+    } else if x < T::zero() {
+        Err(FdiParamError::Negative { name })
+    } else {
+        Ok(())
+    }
+}
+
+impl<T: RealField + Copy> FdiParams<T> {
+    /// Parameters with the suggested windows (`W = 12`, `K = 6`, `D = 3`, stale after 5
+    /// ticks), margins (length: 20 % of the stroke; force: 10 `k` strokes), no dither,
+    /// and thresholds derived from the noise by [`derive_thresholds`](Self::derive_thresholds).
+    pub fn suggested(
+        n_struts: u8,
+        struts: [StrutFdiParams<T>; MAX_STRUTS],
+        sample_rate_hz: T,
+        length_noise_m: T,
+        force_noise_n: T,
+    ) -> Self {
+        let n = usize::from(n_struts).min(MAX_STRUTS);
+        let used = struts.iter().take(n);
+        let stroke = used.clone().map(|s| s.stroke_limit_m).fold(T::zero(), |a, b| a.max(b));
+        let k_stroke = used.map(|s| s.stiffness_n_m * s.stroke_limit_m).fold(T::zero(), |a, b| a.max(b));
+        let mut p = Self {
+            n_struts,
+            struts,
+            sample_rate_hz,
+            length_noise_m,
+            force_noise_n,
+            scale_error: T::zero(),
+            residual_window_ticks: 12,
+            isolation_window_ticks: 6,
+            debounce_ticks: 3,
+            stale_limit_ticks: 5,
+            tail_exponent: c(FDI_SUGGESTED_TAIL_EXPONENT),
+            correlation_inflation: c(FDI_SUGGESTED_CORRELATION_INFLATION),
+            energy_threshold: T::zero(),
+            matched_threshold: T::zero(),
+            zero_force_threshold: T::zero(),
+            frozen_length_threshold: T::zero(),
+            length_range_margin_m: stroke * c(0.2),
+            force_range_max_n: k_stroke * c(10.0),
+            dither: DitherParams { amplitude_n: T::zero(), period_ticks: 4 },
+        };
+        p.derive_thresholds();
+        p
+    }
+
+    /// Sets the four thresholds from the windows, `tail_exponent` and
+    /// `correlation_inflation` (equations in the [module docs](self)).
+    pub fn derive_thresholds(&mut self) {
+        let (x, a) = (self.tail_exponent, self.correlation_inflation);
+        let k = self.isolation_window_ticks;
+        self.energy_threshold = chi_square_bound(self.residual_window_ticks, x, a);
+        self.matched_threshold = (c::<T>(2.0) * x * a).sqrt();
+        self.zero_force_threshold = chi_square_bound(k, x, T::one());
+        self.frozen_length_threshold = chi_square_bound(k.saturating_sub(1), x, T::one());
+    }
+
+    /// The parameters of the struts in use, the first `n_struts` of `struts`.
+    pub fn used_struts(&self) -> &[StrutFdiParams<T>] {
+        self.struts.get(..usize::from(self.n_struts)).unwrap_or(&self.struts)
+    }
+
+    /// Encoder noise of strut index `i` including the float type's rounding of `l`,
+    /// `sqrt(sigma_l^2 + (eps l0)^2 / 3)`, m.
+    pub fn effective_length_sigma_m(&self, i: usize) -> T {
+        let l0 = self.struts.get(i).map_or(T::zero(), |s| s.natural_length_m);
+        let q = T::default_epsilon() * l0;
+        (self.length_noise_m * self.length_noise_m + q * q / c(3.0)).sqrt()
+    }
+
+    /// Residual noise `sigma_r` of strut index `i`, N (module docs).
+    pub fn residual_sigma_n(&self, i: usize) -> T {
+        let Some(s) = self.struts.get(i) else { return T::one() };
+        let sl = self.effective_length_sigma_m(i);
+        let m = from_usize::<T>(FDI_RATE_FIT_LEN);
+        let stt = m * (m * m - T::one()) / c(12.0);
+        let dt = T::one() / self.sample_rate_hz;
+        let (k, d) = (s.stiffness_n_m * sl, s.damping_n_s_m * sl);
+        (self.force_noise_n * self.force_noise_n + k * k / m + d * d / (stt * dt * dt)).sqrt()
+    }
+
+    /// The dither command of base tick `tick`, N, by strut index (zeros beyond
+    /// `n_struts`, or with the dither off). Exact phase for any tick (`tick mod P` in
+    /// integers), so f32 does not drift.
+    pub fn dither_command(&self, tick: u64) -> [T; MAX_STRUTS] {
+        let mut u = [T::zero(); MAX_STRUTS];
+        let d = &self.dither;
+        let p = u64::from(d.period_ticks);
+        if d.amplitude_n == T::zero() || !d.amplitude_n.is_finite() || p == 0 {
+            return u;
+        }
+        let n = usize::from(self.n_struts).clamp(1, MAX_STRUTS);
+        let k = tick.checked_rem(p).unwrap_or(0);
+        let base = T::two_pi() * c::<T>(k as f64) / c::<T>(p as f64) + T::frac_pi_4();
+        for (i, ui) in u.iter_mut().enumerate().take(n) {
+            *ui = d.amplitude_n * (base + T::two_pi() * from_usize::<T>(i) / from_usize::<T>(n)).sin();
+        }
+        u
+    }
+
+    /// Checks every field: strut count; per used strut finite, `k`, `l0`, stroke and
+    /// actuator limit positive, `c` not negative; rate and noises positive; windows in
+    /// range; thresholds positive; dither amplitude within every actuator limit, period >= 3.
+    pub fn validate(&self) -> Result<(), FdiParamError> {
+        let n = usize::from(self.n_struts);
+        if !(MIN_STRUTS..=MAX_STRUTS).contains(&n) {
+            return Err(FdiParamError::StrutCount);
+        }
+        for (i, s) in (0u8..).zip(self.used_struts()) {
+            let bad = |name| Err(FdiParamError::BadStrut { strut: i, name });
+            let pos = |x: T| x.is_finite() && x > T::zero();
+            if !pos(s.stiffness_n_m) {
+                return bad("stiffness_n_m");
+            }
+            if !(s.damping_n_s_m.is_finite() && s.damping_n_s_m >= T::zero()) {
+                return bad("damping_n_s_m");
+            }
+            if !pos(s.natural_length_m) {
+                return bad("natural_length_m");
+            }
+            if !pos(s.stroke_limit_m) {
+                return bad("stroke_limit_m");
+            }
+            if !pos(s.actuator_force_limit_n) {
+                return bad("actuator_force_limit_n");
+            }
+            if self.dither.amplitude_n > s.actuator_force_limit_n {
+                return Err(FdiParamError::DitherAboveActuatorLimit);
+            }
+        }
+        check(self.sample_rate_hz, "sample_rate_hz", true)?;
+        check(self.length_noise_m, "length_noise_m", true)?;
+        check(self.force_noise_n, "force_noise_n", true)?;
+        check(self.scale_error, "scale_error", false)?;
+        check(self.tail_exponent, "tail_exponent", true)?;
+        check(self.correlation_inflation, "correlation_inflation", true)?;
+        check(self.energy_threshold, "energy_threshold", true)?;
+        check(self.matched_threshold, "matched_threshold", true)?;
+        check(self.zero_force_threshold, "zero_force_threshold", true)?;
+        check(self.frozen_length_threshold, "frozen_length_threshold", true)?;
+        check(self.length_range_margin_m, "length_range_margin_m", false)?;
+        check(self.force_range_max_n, "force_range_max_n", true)?;
+        check(self.dither.amplitude_n, "dither.amplitude_n", false)?;
+        let range =
+            |x: usize, lo: usize, name| if (lo..=FDI_MAX_WINDOW).contains(&x) { Ok(()) } else { Err(FdiParamError::OutOfRange { name }) };
+        range(self.residual_window_ticks, 2, "residual_window_ticks")?;
+        range(self.isolation_window_ticks, 3, "isolation_window_ticks")?;
+        if self.debounce_ticks == 0 {
+            return Err(FdiParamError::OutOfRange { name: "debounce_ticks" });
+        }
+        if self.stale_limit_ticks == 0 {
+            return Err(FdiParamError::OutOfRange { name: "stale_limit_ticks" });
+        }
+        if self.dither.period_ticks < 3 {
+            return Err(FdiParamError::OutOfRange { name: "dither.period_ticks" });
+        }
+        Ok(())
+    }
+}
