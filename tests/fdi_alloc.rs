@@ -27,7 +27,7 @@ fn c<T: RealField + Copy>(x: f64) -> T {
 /// Frame `k`: struts obeying the law under the dither, strut 1 fractured from tick
 /// 15 000; NaNs every 997th tick, stale every 1 009th, a repeated tick every 1 511th.
 fn frame<T: RealField + Copy>(p: &FdiParams<f64>, k: u64) -> (SensorFrame<T>, [T; MAX_STRUTS]) {
-    let u = p.dither_command(k);
+    let u = p.excitation_command(k);
     let mut fr = SensorFrame::<T> {
         tick: if k.is_multiple_of(1511) { k.saturating_sub(1) } else { k },
         time_s: c(k as f64 * 1e-3),
@@ -65,7 +65,7 @@ fn fdi_allocates_nothing<T: RealField + Copy>() {
             if fr.tick.is_multiple_of(64) {
                 drained += log.drain(&mut out);
             }
-            black_box(fdi.dither_command(fr.tick));
+            black_box(fdi.excitation_command(fr.tick));
         }
         drained
     });

@@ -106,7 +106,7 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
             let mut f = frame::<T>(i);
             // Struts at rest at their natural length carrying the dither's reaction
             // (healthy: f = k x - u with x = 0, so f = -u), strut 1 fractured from 3000.
-            let u = p.fdi.dither_command(i.saturating_sub(1));
+            let u = p.fdi.excitation_command(i.saturating_sub(1));
             let broken = i >= 3000;
             let stretch = |j: usize| if j == 0 && broken { 1e-4 * ((i as f64) * 1e-2).sin() } else { 0.0 };
             vip_tests::fill_struts(&mut f, &l0, k, &u, stretch, broken.then_some(0));

@@ -71,7 +71,7 @@ fn run_with(cfg: &VipConfig, params: &FdiParams<f64>, failure: Option<Failure>, 
     for tick in 0..=ticks {
         let t = tick as f64 * cfg.controller.fdi_rate_hz.recip();
         // The dither command of this tick acts from this instant to the next (zero-order hold).
-        let u = fdi.dither_command(tick);
+        let u = fdi.excitation_command(tick);
         let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &[0.0; 4], &plant.state().up);
         let inputs = Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() };
         let eval = plant.evaluate(&inputs).expect("evaluates");
@@ -255,11 +255,12 @@ fn run_f32(cfg: &VipConfig, p32: &FdiParams<f32>, p64: &FdiParams<f64>, f: Failu
     let mut gimbals = CmgState::default();
     let mut sensors = SensorSuite::new(&cfg.sensors, 5, true).expect("sensors");
     let mut fdi = StrutFdi::new(p32).expect("valid");
+    let excite64 = StrutFdi::new(p64).expect("valid");
     let mut log = EventLog::<f32, EVENT_LOG_CAPACITY>::new();
     let rest = [0.0; 4];
     for tick in 0..=((ONSET_S + 0.05) * 1000.0) as u64 {
         let t = tick as f64 * 1e-3;
-        let u = p64.dither_command(tick);
+        let u = excite64.excitation_command(tick);
         let (force_up_n, torque_up_nm) = cluster.loads_up(&cluster.rotor_phasors(t), &gimbals, &[0.0; 4], &plant.state().up);
         let eval = plant.evaluate(&Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() }).expect("evaluates");
         let fr = sensor_frame(sensors.sample(tick, t, plant.state(), &eval, &gimbals));

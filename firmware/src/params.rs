@@ -11,7 +11,7 @@
 //! `tests/param_table.rs` checks this file against the generator and the host's parameters.
 
 use nalgebra::{Matrix3, Vector3};
-use vip_fsw::fdi::{DitherParams, StrutFdiParams};
+use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
 use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};
 
 /// The fault-aware controller's parameters (see the module header for their source).
@@ -133,6 +133,31 @@ pub fn params() -> FaultAwareParams<f32> {
             length_range_margin_m: 0.002,
             force_range_max_n: 10000.0,
             dither: DitherParams { amplitude_n: 0.25, period_ticks: 4 },
+            preload: PreloadParams {
+                pattern_n: [0.29999974, 0.30000016, 0.3000001, 0.3000001, 0.30000016, 0.29999974, 0.0, 0.0],
+                depth: 0.5,
+                period_ticks: 1000,
+            },
+            isolation: IsolationParams {
+                passive_law_threshold: 179.66563,
+                offset_threshold: 173.98979,
+                dither_coefficient_band: 0.5,
+                slow_window_ticks: 1000,
+                slow_threshold: 10.954452,
+                flatline_force_ticks: 7,
+                flatline_length_ticks: 11,
+                axes_up: [
+                    [-0.45576963, 0.09190541, 0.8853403],
+                    [0.30747557, -0.34875372, 0.8853415],
+                    [0.14829113, -0.44065917, 0.8853413],
+                    [0.14829113, 0.44065917, 0.8853413],
+                    [0.30747557, 0.34875372, 0.8853415],
+                    [-0.45576963, -0.09190541, 0.8853403],
+                    [0.0, 0.0, 0.0],
+                    [0.0, 0.0, 0.0],
+                ],
+                max_inconclusive_rounds: 3,
+            },
         },
         table: ReconfigTable {
             n_struts: 6,

@@ -44,7 +44,7 @@ impl<T: RealField + Copy> Stream<T> {
     fn frame(&self, i: u64) -> SensorFrame<T> {
         let t = i as f64 * 1e-3;
         let q = UnitQuaternion::from_euler_angles(1e-4 * t, -2e-4, 3e-4).into_inner();
-        let u = self.p.fdi.dither_command(i.saturating_sub(1));
+        let u = self.p.fdi.excitation_command(i.saturating_sub(1));
         let mut f = SensorFrame::<T> {
             tick: i,
             time_s: c(t),

@@ -269,7 +269,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             self.telemetry.degraded_ticks = self.telemetry.degraded_ticks.saturating_add(1);
         }
         if self.dither {
-            let d = self.fdi.dither_command(frame.tick);
+            let d = self.fdi.excitation_command(frame.tick);
             for ((out, u), dec) in cmd.strut_force_cmd_n.iter_mut().zip(d.iter()).zip(decisions.iter()) {
                 // A failed strut's actuator does nothing useful; leave it at zero.
                 *out = if dec.fault().is_none() && u.is_finite() { *u } else { T::zero() };

@@ -99,6 +99,14 @@ pub mod health {
     pub const FRACTURED: u8 = 2;
     /// Confirmed stuck.
     pub const STUCK: u8 = 3;
+    /// Confirmed actuator lost (a passive spring and damper).
+    pub const ACTUATOR_LOST: u8 = 4;
+    /// Confirmed stiffness loss.
+    pub const STIFFNESS_LOSS: u8 = 5;
+    /// Confirmed damping loss.
+    pub const DAMPING_LOSS: u8 = 6;
+    /// Not judged: one of its sensors is isolated as faulty (the strut itself is taken as healthy).
+    pub const SENSOR_FAULT: u8 = 7;
 }
 
 /// The sensor readings of one base tick, plus the ground's target attitude.

@@ -56,7 +56,11 @@ pub struct HostFaultAware {
 impl HostFaultAware {
     /// The controller for `cfg` with `settings`.
     pub fn new(cfg: &VipConfig, settings: &FaultAwareSettings) -> anyhow::Result<Self> {
-        let params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
+        let mut params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
+        if !settings.sensor_noise {
+            params.fdi.isolation.flatline_force_ticks = 0;
+            params.fdi.isolation.flatline_length_ticks = 0;
+        }
         Ok(Self { fsw: FaultAwareController::new(&params).context("fault-aware flight software")? })
     }
 }
@@ -69,10 +73,14 @@ pub fn event_entry(e: &Event<f64>) -> EventEntry {
 /// The strut health code of a decision.
 pub fn health_code(d: StrutDecision) -> u8 {
     match d {
-        StrutDecision::Healthy | StrutDecision::SensorFault => health::HEALTHY,
+        StrutDecision::Healthy => health::HEALTHY,
+        StrutDecision::SensorFault => health::SENSOR_FAULT,
         StrutDecision::Suspect => health::SUSPECT,
         StrutDecision::Fractured => health::FRACTURED,
         StrutDecision::Stuck => health::STUCK,
+        StrutDecision::ActuatorLost => health::ACTUATOR_LOST,
+        StrutDecision::StiffnessLoss => health::STIFFNESS_LOSS,
+        StrutDecision::DampingLoss => health::DAMPING_LOSS,
     }
 }
 

@@ -4,6 +4,7 @@
 use std::fmt;
 
 use nalgebra::RealField;
+use nalgebra::Vector3;
 use vip_fsw::consts::MAX_STRUTS;
 use vip_fsw::events::{Event, EventCode, NO_STRUT};
 use vip_fsw::fdi::{DitherParams, FaultKind, FdiParams, SensorFaultKind, StrutFdiParams};
@@ -17,6 +18,38 @@ use vip_model::VipConfig;
 pub const SUGGESTED_DITHER_AMPLITUDE_N: f64 = 0.5;
 /// Suggested dither period, base ticks (250 Hz at 1 kHz).
 pub const SUGGESTED_DITHER_PERIOD_TICKS: u32 = 4;
+/// Suggested mean preload of a strut, N: the force its spring carries when the preload
+/// is on, 30 load-cell sigmas, so an actuator loss (the spring's force appears on the
+/// load cell) tells itself from a fracture (no force, the spring's deflection stays)
+/// within the isolation window; 0.03 % of the actuator limit; the static heave it
+/// makes, 3 micrometres, is 0.03 % of the stroke (see `docs/fdi.md`).
+pub const SUGGESTED_PRELOAD_N: f64 = 0.3;
+/// Modulation depth of the preload: the spring's force swings between 0.5 and 1.5 of
+/// the mean, never through zero, enough for the slow regression to tell a stiffness
+/// loss (residual moves with the spring's force) from an offset (it does not).
+pub const SUGGESTED_PRELOAD_DEPTH: f64 = 0.5;
+/// Modulation period, base ticks (1 Hz at 1 kHz: below the platform's modes, 4.5 Hz and
+/// up, so the platform follows quasi-statically and the bus feels nothing but the
+/// platform's small inertial reaction).
+pub const SUGGESTED_PRELOAD_PERIOD_TICKS: u32 = 1000;
+
+/// Exact repeats of a healthy sensor's reading within which the flatline test must not
+/// fire on any of the `2 n` strut sensors in an hour at rate `rate_hz`, given its noise
+/// `sigma` and the step it is read with `q` (the larger of its quantum and the float
+/// type's resolution at the reading's size): two successive readings of a sensor whose
+/// noise spans many steps coincide with probability about `q / (sigma sqrt(4 pi))`
+/// (the difference of two readings is normal with deviation `sqrt 2 sigma`), so `R`
+/// repeats in a row are `p^R`; `R` is the least with `2 n rate 3600 p^R < 1e-3`. 0 (test
+/// off) when `p` is not small (a sensor that rarely changes cannot show a flatline).
+pub fn flatline_ticks(sigma: f64, step: f64, n_struts: usize, rate_hz: f64) -> u32 {
+    let p = step / (sigma * (4.0 * std::f64::consts::PI).sqrt());
+    if !(p > 0.0 && p < 0.5) {
+        return 0;
+    }
+    let per_hour = 2.0 * n_struts as f64 * rate_hz * 3600.0;
+    let r = ((1e-3 / per_hour).ln() / p.ln()).ceil();
+    if r.is_finite() && r > 0.0 { r.min(1000.0) as u32 } else { 0 }
+}
 
 /// The strut sensors' 1-sigma errors as the FDI's white-noise model takes them, from the
 /// configured error models (`vip_model::sensors::struts`): `(sigma_l, sigma_f)`, m and N.
@@ -81,6 +114,34 @@ pub fn fdi_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64)
     let mut p = FdiParams::suggested(n, struts, c(cfg.sensors.strut_sensor_rate_hz), c(sigma_l), c(sigma_f));
     p.scale_error = c(scale_error_bound(cfg));
     p.dither = DitherParams { amplitude_n: c(dither_amplitude_n), period_ticks: SUGGESTED_DITHER_PERIOD_TICKS };
+    // The preload goes with the dither: both are the monitor's excitation.
+    let axes: Vec<Vector3<f64>> = cfg.struts.iter().map(|s| (cfg.up.position_bus_m + s.p_up_m - s.q_bus_m).normalize()).collect();
+    let (k_mean, nz_mean) = (
+        cfg.struts.iter().map(|s| s.params.stiffness_n_m).sum::<f64>() / cfg.struts.len().max(1) as f64,
+        axes.iter().map(|a| a.z).sum::<f64>() / axes.len().max(1) as f64,
+    );
+    let heave_m = if dither_amplitude_n > 0.0 && k_mean > 0.0 && nz_mean > 0.0 { SUGGESTED_PRELOAD_N / (k_mean * nz_mean) } else { 0.0 };
+    for ((slot, s), a) in p.preload.pattern_n.iter_mut().zip(cfg.struts.iter()).zip(axes.iter()) {
+        // A rigid heave `delta_0` stretches strut i by `n_i . z delta_0`: its own spring
+        // carries the preload, so a healthy platform's load cells read no static force
+        // (also on the eight-strut platform: the pattern is one of the platform's motions).
+        *slot = c(s.params.stiffness_n_m * a.z * heave_m);
+    }
+    p.preload.depth = c(SUGGESTED_PRELOAD_DEPTH);
+    p.preload.period_ticks = SUGGESTED_PRELOAD_PERIOD_TICKS;
+    for (slot, a) in p.isolation.axes_up.iter_mut().zip(axes.iter()) {
+        *slot = [c(a.x), c(a.y), c(a.z)];
+    }
+    let m = &cfg.sensors.models.strut;
+    // The float type's relative resolution (f32: 1.2e-7, f64: 2.2e-16).
+    let eps = if T::default_epsilon() > nalgebra::convert::<f64, T>(1e-10) { f64::from(f32::EPSILON) } else { f64::EPSILON };
+    let l0_max = cfg.struts.iter().map(|s| cfg.natural_length_m(s)).fold(0.0, f64::max);
+    let rate = cfg.sensors.strut_sensor_rate_hz;
+    let n = cfg.n_struts();
+    // The load cell reads about zero, where the float type resolves far below its step.
+    p.isolation.flatline_force_ticks = flatline_ticks(cfg.sensors.strut_force_noise_n, m.force_quantisation_n, n, rate);
+    p.isolation.flatline_length_ticks =
+        flatline_ticks(cfg.sensors.strut_length_noise_m, m.length_quantisation_m.max(eps * l0_max), n, rate);
     p
 }
 

@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 
 use anyhow::{Context, bail};
 use nalgebra::{Matrix3, Vector3};
-use vip_fsw::fdi::{DitherParams, StrutFdiParams};
+use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
 use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};
 
 use crate::fsw::fault_params::fault_aware_params;
@@ -61,7 +61,7 @@ pub fn param_table(src: &TableSource<'_>) -> anyhow::Result<String> {
     let mut out = String::new();
     header(&mut out, src);
     out.push_str("use nalgebra::{Matrix3, Vector3};\n");
-    out.push_str("use vip_fsw::fdi::{DitherParams, StrutFdiParams};\n");
+    out.push_str("use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};\n");
     out.push_str("use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};\n\n");
     out.push_str("/// The fault-aware controller's parameters (see the module header for their source).\n");
     out.push_str("pub fn params() -> FaultAwareParams<f32> {\n");
@@ -293,8 +293,40 @@ fn fdi_params(p: &FdiParams<f32>) -> anyhow::Result<Expr> {
         length_range_margin_m,
         force_range_max_n,
         dither,
+        preload,
+        isolation,
     } = p;
     let DitherParams { amplitude_n, period_ticks } = dither;
+    let PreloadParams { pattern_n, depth, period_ticks: preload_period } = preload;
+    let IsolationParams {
+        passive_law_threshold,
+        offset_threshold,
+        dither_coefficient_band,
+        slow_window_ticks,
+        slow_threshold,
+        flatline_force_ticks,
+        flatline_length_ticks,
+        axes_up,
+        max_inconclusive_rounds,
+    } = isolation;
+    let preload = Expr::Struct(
+        "PreloadParams",
+        vec![("pattern_n", array(pattern_n, |x: &f32| f(*x))?), ("depth", f(*depth)?), ("period_ticks", lit(preload_period))],
+    );
+    let isolation = Expr::Struct(
+        "IsolationParams",
+        vec![
+            ("passive_law_threshold", f(*passive_law_threshold)?),
+            ("offset_threshold", f(*offset_threshold)?),
+            ("dither_coefficient_band", f(*dither_coefficient_band)?),
+            ("slow_window_ticks", lit(slow_window_ticks)),
+            ("slow_threshold", f(*slow_threshold)?),
+            ("flatline_force_ticks", lit(flatline_force_ticks)),
+            ("flatline_length_ticks", lit(flatline_length_ticks)),
+            ("axes_up", array(axes_up, |a: &[f32; 3]| array(a, |x: &f32| f(*x)))?),
+            ("max_inconclusive_rounds", lit(max_inconclusive_rounds)),
+        ],
+    );
     Ok(Expr::Struct(
         "FdiParams",
         vec![
@@ -317,6 +349,8 @@ fn fdi_params(p: &FdiParams<f32>) -> anyhow::Result<Expr> {
             ("length_range_margin_m", f(*length_range_margin_m)?),
             ("force_range_max_n", f(*force_range_max_n)?),
             ("dither", Expr::Struct("DitherParams", vec![("amplitude_n", f(*amplitude_n)?), ("period_ticks", lit(period_ticks))])),
+            ("preload", preload),
+            ("isolation", isolation),
         ],
     ))
 }

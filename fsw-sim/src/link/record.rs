@@ -42,11 +42,12 @@ pub fn round_frame(f: &SensorFrame<f64>) -> SensorFrame<f64> {
 }
 
 /// The reference's strut masks (bit i: strut i + 1) from the telemetry's strut health
-/// codes: confirmed (fractured or stuck), and fractured.
+/// codes: confirmed (any isolated strut failure), and fractured.
 pub fn strut_masks(tel: &TelemetryMsg) -> (u8, u8) {
     let (mut confirmed, mut fractured) = (0u8, 0u8);
     for (i, &h) in tel.strut_health.iter().enumerate().take(8) {
-        if h == health::FRACTURED || h == health::STUCK {
+        let failed = [health::FRACTURED, health::STUCK, health::ACTUATOR_LOST, health::STIFFNESS_LOSS, health::DAMPING_LOSS];
+        if failed.contains(&h) {
             confirmed |= StreamReference::strut_bit(i);
         }
         if h == health::FRACTURED {

@@ -113,6 +113,9 @@ pub fn kinds_match(isolated: FaultKind, failed: vip_model::FailureKind) -> bool 
     match isolated {
         FaultKind::Fractured => matches!(failed, F::Fractured | F::FracturedCaptive),
         FaultKind::Stuck => failed == F::Stuck,
+        FaultKind::ActuatorLost => failed == F::ActuatorLost,
+        FaultKind::StiffnessLoss => failed == F::StiffnessLoss,
+        FaultKind::DampingLoss => failed == F::DampingLoss,
     }
 }
 

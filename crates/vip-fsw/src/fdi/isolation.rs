@@ -1,12 +1,39 @@
-//! Isolation: after a detection, the next `K` fresh samples decide the failure kind
-//! (tests in the [parent module](super)).
+//! Isolation: after a detection, the next `K` fresh samples decide what changed, and for
+//! a residual that is a plain offset a slow regression over a preload period decides
+//! between a passive-law loss and a sensor's offset (tests and the signature table in
+//! the [parent module](super)).
+//!
+//! Over the `K` samples (residual `r`, actuator force `u` and the load cell `f` at each
+//! fit centre; the newest length `l`):
+//!
+//! ```text
+//!   F     = sum f^2 / sigma_f^2                     zero force          -> fractured
+//!   A     = sum (r - u)^2 / sigma_r^2               passive law holds   -> actuator lost
+//!   alpha = sum (r - r_bar)(u - u_bar) / sum (u - u_bar)^2     the residual carries the actuator's force?
+//!   O     = sum (r - r_bar)^2 / sigma_r^2           constant residual   -> slow regression
+//!   Lv    = sum (l - l_bar)^2 / sigma_l^2           frozen length       -> stuck
+//! ```
+//!
+//! and the slow regression over `N` samples, `r_j = a + b t_j + g p_j` (`p_j` the preload
+//! acting at the sample: a command, so without the encoder's noise, which in the measured
+//! spring force would bias `g` towards -1; `t_j` in `[-1/2, 1/2]`), with each coefficient's
+//! significance from the fit's own scatter. A stiffness loss `phi` leaves the six-strut
+//! platform's strut forces at zero in equilibrium (six struts, six degrees of freedom), so
+//! the spring stretches to `p / ((1 - phi) k)` and `r = -p phi / (1 - phi)`: `g < 0`
+//! significant is a stiffness loss of fraction `-g / (1 - g)`; else a
+//! significant slope `b` is a sensor's drift and a significant `a` a sensor's bias,
+//! the load cell's if the up platform's force balance `n_i . sum_j n_j f_j` (zero for
+//! true forces: the platform's only external forces are the struts') moves with the
+//! residual, the encoder's if it does not.
 
-use nalgebra::RealField;
+use nalgebra::{Matrix3, RealField, Vector3};
 
 use super::kinds::{FaultKind, StrutDecision};
 use super::params::FdiParams;
+use super::window::ResidualSample;
 use super::{Monitor, c, from_usize};
 use crate::events::{Event, EventCode, Severity};
+use crate::sensor_ref::{SensorFinding, SensorRef};
 
 /// Isolation accumulators over `K` fresh samples.
 #[derive(Debug, Clone, Copy)]
@@ -17,22 +44,64 @@ pub(crate) struct Isolation<T> {
     pub(crate) ref_dl: T,
     pub(crate) sum_x: T,
     pub(crate) sum_x2: T,
+    /// `sum (r - u)^2`, N^2.
+    sum_a2: T,
+    /// Residual and actuator sums, relative to the first sample's (keeps f32 digits).
+    ref_r: T,
+    ref_u: T,
+    sum_r: T,
+    sum_r2: T,
+    sum_u: T,
+    sum_u2: T,
+    sum_ru: T,
+    /// Largest single energy term and the sum of them (a spike dominates its window).
+    max_q: T,
+    sum_q: T,
 }
 
 impl<T: RealField + Copy> Isolation<T> {
     pub(crate) fn new() -> Self {
         let z = T::zero();
-        Self { n: 0, sum_f2: z, ref_dl: z, sum_x: z, sum_x2: z }
+        Self {
+            n: 0,
+            sum_f2: z,
+            ref_dl: z,
+            sum_x: z,
+            sum_x2: z,
+            sum_a2: z,
+            ref_r: z,
+            ref_u: z,
+            sum_r: z,
+            sum_r2: z,
+            sum_u: z,
+            sum_u2: z,
+            sum_ru: z,
+            max_q: z,
+            sum_q: z,
+        }
     }
 
-    pub(crate) fn add(&mut self, dl: T, f: T) {
+    /// One fresh sample: the newest length `dl` (`l - l0`, m) and the newest residual sample.
+    pub(crate) fn add(&mut self, dl: T, res: &ResidualSample<T>) {
         if self.n == 0 {
             self.ref_dl = dl;
+            self.ref_r = res.r;
+            self.ref_u = res.u;
         }
         let x = dl - self.ref_dl;
-        self.sum_f2 += f * f;
+        self.sum_f2 += res.f * res.f;
         self.sum_x += x;
         self.sum_x2 += x * x;
+        let a = res.r - res.u;
+        self.sum_a2 += a * a;
+        let (r, u) = (res.r - self.ref_r, res.u - self.ref_u);
+        self.sum_r += r;
+        self.sum_r2 += r * r;
+        self.sum_u += u;
+        self.sum_u2 += u * u;
+        self.sum_ru += r * u;
+        self.max_q = self.max_q.max(res.q);
+        self.sum_q += res.q;
         self.n = self.n.saturating_add(1);
     }
 
@@ -41,33 +110,176 @@ impl<T: RealField + Copy> Isolation<T> {
         let n = from_usize::<T>(self.n.max(1));
         (self.sum_x2 - self.sum_x * self.sum_x / n).max(T::zero())
     }
+
+    fn residual_scatter(&self) -> T {
+        let n = from_usize::<T>(self.n.max(1));
+        (self.sum_r2 - self.sum_r * self.sum_r / n).max(T::zero())
+    }
+
+    /// The centred regression coefficient of the residual on the actuator force, and
+    /// whether the force varied enough to tell (`sum (u - u_bar)^2 > 0`).
+    fn dither_coefficient(&self, sigma_r: T) -> Option<T> {
+        let n = from_usize::<T>(self.n.max(1));
+        let suu = self.sum_u2 - self.sum_u * self.sum_u / n;
+        let sru = self.sum_ru - self.sum_r * self.sum_u / n;
+        // The force must vary by more than the residual noise over the window.
+        (suu > sigma_r * sigma_r).then(|| sru / suu)
+    }
 }
 
-/// The isolation decision once `K` samples are in (module docs).
-pub(crate) fn isolate<T: RealField + Copy>(m: &mut Monitor<T>, p: &FdiParams<T>, sigma_l: T, tick: u64, id: u8) -> Option<Event<T>> {
-    if m.iso.n < p.isolation_window_ticks {
-        return None;
+/// The slow regression `r = a + b t + g s` over `N` samples (module docs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slow<T> {
+    n: u32,
+    /// `X^T X` (upper triangle: 11 12 13 22 23 33), `X^T r`, `r^T r`.
+    xtx: [T; 6],
+    xtr: [T; 3],
+    rtr: T,
+    sum_r: T,
+    /// `sum n_i . (sum_j n_j f_j)`, N.
+    balance: T,
+}
+
+impl<T: RealField + Copy> Slow<T> {
+    pub(crate) fn new() -> Self {
+        let z = T::zero();
+        Self { n: 0, xtx: [z; 6], xtr: [z; 3], rtr: z, sum_r: z, balance: z }
     }
-    let force_stat = m.iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
-    let length_stat = m.iso.length_scatter() / (sigma_l * sigma_l);
-    let kind = if force_stat < p.zero_force_threshold {
-        Some(FaultKind::Fractured)
-    } else if length_stat < p.frozen_length_threshold {
-        Some(FaultKind::Stuck)
-    } else {
-        None
-    };
-    m.iso = Isolation::new();
-    match kind {
-        Some(k) => {
-            m.report.decision = if k == FaultKind::Fractured { StrutDecision::Fractured } else { StrutDecision::Stuck };
-            m.report.isolated_tick = Some(tick);
-            Some(Event::new(tick, Severity::Critical, EventCode::FaultIsolated, id, [c(f64::from(k.code())), force_stat]))
+
+    /// Sample `j` of `n_total` with its residual and this tick's projected balance.
+    pub(crate) fn add(&mut self, res: &ResidualSample<T>, n_total: u32, balance_n: T) {
+        let t = c::<T>(f64::from(self.n)) / c::<T>(f64::from(n_total.max(1))) - c(0.5);
+        let x = [T::one(), t, res.pre];
+        let mut k = 0;
+        for i in 0..3 {
+            for j in i..3 {
+                if let (Some(slot), Some(a), Some(b)) = (self.xtx.get_mut(k), x.get(i), x.get(j)) {
+                    *slot += *a * *b;
+                }
+                k += 1;
+            }
         }
-        None if m.exceed == 0 => {
-            m.report.decision = StrutDecision::Healthy;
-            Some(Event::new(tick, Severity::Info, EventCode::FaultCleared, id, [m.report.energy, T::zero()]))
+        for (slot, xi) in self.xtr.iter_mut().zip(x.iter()) {
+            *slot += *xi * res.r;
         }
-        None => None,
+        self.rtr += res.r * res.r;
+        self.sum_r += res.r;
+        self.balance += balance_n;
+        self.n = self.n.saturating_add(1);
     }
+
+    pub(crate) fn count(&self) -> u32 {
+        self.n
+    }
+
+    /// Coefficients `[a, b, g]` and their t statistics, or `None` if the regressors do
+    /// not separate (singular normal equations).
+    fn solve(&self) -> Option<([T; 3], [T; 3])> {
+        let [a11, a12, a13, a22, a23, a33] = self.xtx;
+        let m = Matrix3::new(a11, a12, a13, a12, a22, a23, a13, a23, a33);
+        let inv = m.try_inverse()?;
+        let rhs = Vector3::new(self.xtr[0], self.xtr[1], self.xtr[2]);
+        let beta = inv * rhs;
+        let dof = c::<T>(f64::from(self.n.saturating_sub(3).max(1)));
+        let rss = (self.rtr - beta.dot(&rhs)).max(T::zero());
+        let s2 = rss / dof;
+        let t = |i: usize| {
+            let v = inv[(i, i)] * s2;
+            if v > T::zero() { beta[i] / v.sqrt() } else { T::zero() }
+        };
+        Some(([beta[0], beta[1], beta[2]], [t(0), t(1), t(2)]))
+    }
+}
+
+/// What the isolation step concluded for a strut.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Outcome<T> {
+    /// Not yet (too few samples, or waiting for a flat sensor to confirm).
+    Pending,
+    /// A strut failure, with the lost fraction for a degradation.
+    Strut(FaultKind, T),
+    /// One of the strut's sensors is faulty.
+    Sensor(SensorRef, SensorFinding, T),
+    /// An offset of the residual: the slow regression decides.
+    StartSlow,
+    /// Tests pass again, or no signature fits this round.
+    Inconclusive,
+}
+
+/// The decision once `K` samples are in (module docs). `flat` tells whether the load
+/// cell or the encoder repeated one value over the whole window (a flat sensor waits
+/// for the flatline test).
+pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigma_r: T, sigma_l: T, strut: u8, flat: bool) -> Outcome<T> {
+    let iso = &m.iso;
+    if iso.n < p.isolation_window_ticks {
+        return Outcome::Pending;
+    }
+    if flat {
+        return Outcome::Pending;
+    }
+    let ip = &p.isolation;
+    let force_stat = iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
+    let passive_stat = iso.sum_a2 / (sigma_r * sigma_r);
+    if force_stat < p.zero_force_threshold {
+        return Outcome::Strut(FaultKind::Fractured, T::zero());
+    }
+    if passive_stat < ip.passive_law_threshold {
+        return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
+    }
+    let carries_actuator = iso.dither_coefficient(sigma_r).is_some_and(|a| (a - T::one()).abs() < ip.dither_coefficient_band);
+    let length_stat = iso.length_scatter() / (sigma_l * sigma_l);
+    if carries_actuator {
+        return if length_stat < p.frozen_length_threshold { Outcome::Strut(FaultKind::Stuck, T::zero()) } else { Outcome::Inconclusive };
+    }
+    // The residual does not carry the actuator's force: a sensor or a passive law.
+    let offset_stat = iso.residual_scatter() / (sigma_r * sigma_r);
+    if offset_stat < ip.offset_threshold {
+        return Outcome::StartSlow;
+    }
+    if m.inconclusive < ip.max_inconclusive_rounds {
+        return Outcome::Inconclusive;
+    }
+    // Scatter without the actuator's signature, round after round: a noisy sensor. The
+    // encoder's if the length scatters beyond its noise, else the load cell's; a single
+    // dominant sample makes it spikes.
+    let spikes = iso.max_q > iso.sum_q * c(0.5);
+    let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+    let i = strut.saturating_sub(1);
+    let sensor = if length_stat > p.frozen_length_threshold { SensorRef::Length(i) } else { SensorRef::LoadCell(i) };
+    Outcome::Sensor(sensor, finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
+}
+
+/// The slow regression's decision (module docs), once its window is full.
+pub(crate) fn decide_slow<T: RealField + Copy>(s: &Slow<T>, p: &FdiParams<T>, strut: u8) -> Outcome<T> {
+    if s.count() < p.isolation.slow_window_ticks {
+        return Outcome::Pending;
+    }
+    let thr = p.isolation.slow_threshold;
+    let Some((beta, t)) = s.solve() else { return Outcome::Inconclusive };
+    let [a, b, g] = beta;
+    let [ta, tb, tg] = t;
+    let i = strut.saturating_sub(1);
+    if tg < -thr {
+        return Outcome::Strut(FaultKind::StiffnessLoss, (-g / (T::one() - g)).max(T::zero()).min(T::one()));
+    }
+    let n = c::<T>(f64::from(s.count().max(1)));
+    let (r_mean, balance) = (s.sum_r / n, s.balance / n);
+    // The load cell's offset moves the balance with the residual; the encoder's does not.
+    let load_cell = (balance - r_mean).abs() < balance.abs();
+    let sensor = if load_cell { SensorRef::LoadCell(i) } else { SensorRef::Length(i) };
+    if tb.abs() > thr {
+        return Outcome::Sensor(sensor, SensorFinding::Drift, b);
+    }
+    if ta.abs() > thr {
+        return Outcome::Sensor(sensor, SensorFinding::Bias, a);
+    }
+    Outcome::Inconclusive
+}
+
+/// Latches a strut failure on `m` and returns its event.
+pub(crate) fn latch<T: RealField + Copy>(m: &mut Monitor<T>, kind: FaultKind, fraction: T, stat: T, tick: u64, id: u8) -> Event<T> {
+    m.report.decision = StrutDecision::of(kind);
+    m.report.isolated_tick = Some(tick);
+    m.report.lost_fraction = fraction;
+    Event::new(tick, Severity::Critical, EventCode::FaultIsolated, id, [c(f64::from(kind.code())), stat])
 }

@@ -3,6 +3,8 @@
 
 use nalgebra::RealField;
 
+use crate::sensor_ref::{SensorFinding, SensorRef};
+
 /// A strut failure kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
@@ -11,6 +13,12 @@ pub enum FaultKind {
     Fractured = 1,
     /// Length frozen.
     Stuck = 2,
+    /// A passive spring and damper: the actuator's force is gone.
+    ActuatorLost = 3,
+    /// Part of the axial stiffness lost.
+    StiffnessLoss = 4,
+    /// Part of the axial damping lost.
+    DampingLoss = 5,
 }
 
 impl FaultKind {
@@ -21,11 +29,9 @@ impl FaultKind {
 
     /// From the wire code.
     pub fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(FaultKind::Fractured),
-            2 => Some(FaultKind::Stuck),
-            _ => None,
-        }
+        [FaultKind::Fractured, FaultKind::Stuck, FaultKind::ActuatorLost, FaultKind::StiffnessLoss, FaultKind::DampingLoss]
+            .into_iter()
+            .find(|k| k.code() == code)
     }
 
     /// Its name.
@@ -33,6 +39,9 @@ impl FaultKind {
         match self {
             FaultKind::Fractured => "fractured",
             FaultKind::Stuck => "stuck",
+            FaultKind::ActuatorLost => "actuator-lost",
+            FaultKind::StiffnessLoss => "stiffness-loss",
+            FaultKind::DampingLoss => "damping-loss",
         }
     }
 }
@@ -88,6 +97,12 @@ pub enum StrutDecision {
     Stuck = 3,
     /// Its sensors are faulty: the strut cannot be judged (not a strut fault).
     SensorFault = 4,
+    /// Isolated: actuator lost (latched).
+    ActuatorLost = 5,
+    /// Isolated: stiffness loss (latched).
+    StiffnessLoss = 6,
+    /// Isolated: damping loss (latched).
+    DampingLoss = 7,
 }
 
 impl StrutDecision {
@@ -96,7 +111,21 @@ impl StrutDecision {
         match self {
             StrutDecision::Fractured => Some(FaultKind::Fractured),
             StrutDecision::Stuck => Some(FaultKind::Stuck),
+            StrutDecision::ActuatorLost => Some(FaultKind::ActuatorLost),
+            StrutDecision::StiffnessLoss => Some(FaultKind::StiffnessLoss),
+            StrutDecision::DampingLoss => Some(FaultKind::DampingLoss),
             _ => None,
+        }
+    }
+
+    /// The decision that latches `kind`.
+    pub fn of(kind: FaultKind) -> Self {
+        match kind {
+            FaultKind::Fractured => StrutDecision::Fractured,
+            FaultKind::Stuck => StrutDecision::Stuck,
+            FaultKind::ActuatorLost => StrutDecision::ActuatorLost,
+            FaultKind::StiffnessLoss => StrutDecision::StiffnessLoss,
+            FaultKind::DampingLoss => StrutDecision::DampingLoss,
         }
     }
 }
@@ -113,6 +142,10 @@ pub struct StrutReport<T> {
     pub isolated_tick: Option<u64>,
     /// Present sensor fault, if any (also set on an isolated strut).
     pub sensor_fault: Option<SensorFaultKind>,
+    /// A sensor of this strut isolated as faulty (latched): which, and what was found.
+    pub sensor_finding: Option<(SensorRef, SensorFinding)>,
+    /// The lost fraction of an isolated stiffness or damping loss (0 otherwise).
+    pub lost_fraction: T,
     /// Last energy statistic `E` (0 until the window is full).
     pub energy: T,
     /// Last matched-filter statistic `z`, sigmas.
@@ -128,6 +161,8 @@ impl<T: RealField + Copy> Default for StrutReport<T> {
             detected_tick: None,
             isolated_tick: None,
             sensor_fault: None,
+            sensor_finding: None,
+            lost_fraction: T::zero(),
             energy: T::zero(),
             matched: T::zero(),
             residual_n: T::zero(),

@@ -101,12 +101,13 @@ mod window;
 use nalgebra::RealField;
 
 pub use kinds::{FaultKind, FdiTelemetry, SensorFaultKind, StrutDecision, StrutReport};
-pub use params::{DitherParams, FdiParamError, FdiParams, StrutFdiParams, chi_square_bound};
+pub use params::{DitherParams, FdiParamError, FdiParams, IsolationParams, PreloadParams, StrutFdiParams, chi_square_bound};
 
 use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, MAX_STRUTS};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::frame::SensorFrame;
-use isolation::{Isolation, isolate};
+use crate::sensor_ref::{SensorFinding, SensorRef};
+use isolation::{Isolation, Outcome, Slow, decide, decide_slow, latch};
 use window::{RawSample, ResidualSample, Ring, residual, saturate};
 
 pub(crate) fn c<T: RealField + Copy>(x: f64) -> T {
@@ -125,17 +126,32 @@ pub(crate) struct Monitor<T> {
     pub(crate) exceed: u32,
     pub(crate) iso: Isolation<T>,
     pub(crate) report: StrutReport<T>,
+    /// The slow regression, while a residual offset is being explained.
+    pub(crate) slow: Option<Slow<T>>,
+    /// Isolation rounds without a conclusion since the detection.
+    pub(crate) inconclusive: u32,
+    /// Last load-cell and encoder readings and how many times each repeated exactly.
+    last_f: Option<T>,
+    last_l: Option<T>,
+    flat_f: u32,
+    flat_l: u32,
 }
 
 impl<T: RealField + Copy> Monitor<T> {
     fn new() -> Self {
         let z = T::zero();
         Self {
-            raw: Ring::new(RawSample { dl: z, f: z, u: z }),
-            res: Ring::new(ResidualSample { r: z, u: z, q: z }),
+            raw: Ring::new(RawSample { dl: z, f: z, u: z, pre: z }),
+            res: Ring::new(ResidualSample::zero()),
             exceed: 0,
             iso: Isolation::new(),
             report: StrutReport::default(),
+            slow: None,
+            inconclusive: 0,
+            last_f: None,
+            last_l: None,
+            flat_f: 0,
+            flat_l: 0,
         }
     }
 
@@ -144,6 +160,20 @@ impl<T: RealField + Copy> Monitor<T> {
         self.res.clear();
         self.exceed = 0;
         self.iso = Isolation::new();
+        self.slow = None;
+    }
+
+    /// Counts exact repeats of the readings (the flatline test).
+    fn track_flat(&mut self, l: T, f: T) {
+        self.flat_l = if self.last_l == Some(l) { self.flat_l.saturating_add(1) } else { 0 };
+        self.flat_f = if self.last_f == Some(f) { self.flat_f.saturating_add(1) } else { 0 };
+        self.last_l = Some(l);
+        self.last_f = Some(f);
+    }
+
+    /// Whether the strut is out of judgement for a latched sensor finding.
+    fn sensor_out(&self) -> bool {
+        self.report.sensor_finding.is_some()
     }
 
     fn latched(&self) -> bool {
@@ -210,6 +240,16 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
     }
 
+    /// The whole excitation of `tick` the controller adds to the strut commands: the
+    /// dither ([`Self::dither_command`]) and the preload ([`FdiParams::preload_command`]).
+    pub fn excitation_command(&self, tick: u64) -> [T; MAX_STRUTS] {
+        let mut u = self.dither_command(tick);
+        for (x, p) in u.iter_mut().zip(self.params.preload_command(tick).iter()) {
+            *x += *p;
+        }
+        u
+    }
+
     /// Frame-level counters.
     pub fn telemetry(&self) -> &FdiTelemetry {
         &self.telemetry
@@ -271,9 +311,24 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
         self.last_fresh_tick = Some(frame.tick);
         self.telemetry.samples = self.telemetry.samples.saturating_add(1);
+        // The up platform's force balance: `sum_j n_j f_j` over the load cells (zero for
+        // true forces, up to the platform's inertia), for the slow regression.
+        let mut balance = [T::zero(); 3];
+        for (a, f) in self.params.isolation.axes_up.iter().zip(frame.strut_force_n.iter()).take(n) {
+            if f.is_finite() {
+                for (b, x) in balance.iter_mut().zip(a.iter()) {
+                    *b += *x * *f;
+                }
+            }
+        }
+        // The preload part of the applied force: last tick's command (timing contract).
+        let preload = self.params.preload_command(frame.tick.saturating_sub(1));
         let readings = frame.strut_length_m.iter().zip(frame.strut_force_n.iter()).zip(applied_force_n.iter());
         for (i, ((&l, &f), &u)) in readings.enumerate().take(n) {
-            self.sample(i, frame.tick, l, f, u, log);
+            let axis = self.params.isolation.axes_up.get(i).copied().unwrap_or([T::zero(); 3]);
+            let projected = axis.iter().zip(balance.iter()).fold(T::zero(), |acc, (a, b)| acc + *a * *b);
+            let pre = preload.get(i).copied().unwrap_or(T::zero());
+            self.sample(i, frame.tick, [l, f, u, pre], projected, log);
         }
     }
 
@@ -292,22 +347,54 @@ impl<T: RealField + Copy> StrutFdi<T> {
         self.emit(log, Event::new(tick, Severity::Warning, EventCode::SensorFault, id, [code, value]));
     }
 
-    fn sample<const N: usize>(&mut self, i: usize, tick: u64, l: T, f: T, u: T, log: &mut EventLog<T, N>) {
+    /// A sensor finding on strut index `i`: latched, the strut out of judgement.
+    fn sensor_finding(m: &mut Monitor<T>, sensor: SensorRef, finding: SensorFinding, value: T, tick: u64) -> Event<T> {
+        m.report.sensor_finding = Some((sensor, finding));
+        if !m.latched() {
+            m.report.decision = StrutDecision::SensorFault;
+        }
+        m.restart_windows();
+        Event::new(tick, Severity::Warning, EventCode::SensorIsolated, sensor.code(), [c(f64::from(finding.code())), value])
+    }
+
+    /// One fresh sample of strut index `i`: `[l, f, u, pre]` (length m, load cell N,
+    /// applied actuator force N, its preload part N) and the projected force balance.
+    fn sample<const N: usize>(&mut self, i: usize, tick: u64, reading: [T; 4], balance_n: T, log: &mut EventLog<T, N>) {
+        let [l, f, u, pre] = reading;
         let Some(sp) = self.params.struts.get(i).copied() else { return };
         let dl = l - sp.natural_length_m;
+        let idx = u8::try_from(i).unwrap_or(u8::MAX);
         let fault = if !l.is_finite() {
-            Some((SensorFaultKind::NonFinite, l))
+            Some((SensorFaultKind::NonFinite, l, SensorRef::Length(idx)))
         } else if !f.is_finite() {
-            Some((SensorFaultKind::NonFinite, f))
+            Some((SensorFaultKind::NonFinite, f, SensorRef::LoadCell(idx)))
         } else if dl.abs() > sp.stroke_limit_m + self.params.length_range_margin_m {
-            Some((SensorFaultKind::LengthOutOfRange, dl))
+            Some((SensorFaultKind::LengthOutOfRange, dl, SensorRef::Length(idx)))
         } else if f.abs() > self.params.force_range_max_n {
-            Some((SensorFaultKind::ForceOutOfRange, f))
+            Some((SensorFaultKind::ForceOutOfRange, f, SensorRef::LoadCell(idx)))
         } else {
             None
         };
-        if let Some((kind, v)) = fault {
+        if let Some((kind, v, sensor)) = fault {
+            let first = self.monitors.get(i).is_some_and(|m| m.report.sensor_fault != Some(kind));
             self.sensor_fault(i, tick, kind, v, log);
+            // A reading of exactly zero out of range is a dead sensor (latched); any other
+            // invalid reading is reported once per episode and recovers when valid again.
+            let dead = kind == SensorFaultKind::LengthOutOfRange && l == T::zero();
+            if let Some(m) = self.monitors.get_mut(i).filter(|m| first && !m.sensor_out()) {
+                let e = if dead {
+                    Self::sensor_finding(m, sensor, SensorFinding::Dead, v, tick)
+                } else {
+                    Event::new(
+                        tick,
+                        Severity::Warning,
+                        EventCode::SensorIsolated,
+                        sensor.code(),
+                        [c(f64::from(SensorFinding::Invalid.code())), v],
+                    )
+                };
+                self.emit(log, e);
+            }
             return;
         }
         let id = u8::try_from(i.saturating_add(1)).unwrap_or(NO_STRUT);
@@ -317,27 +404,38 @@ impl<T: RealField + Copy> StrutFdi<T> {
         let Some(m) = self.monitors.get_mut(i) else { return };
         let mut events: [Option<Event<T>>; 2] = [None, None];
         if m.report.sensor_fault.take().is_some() {
-            if !m.latched() {
+            if !m.latched() && !m.sensor_out() {
                 m.report.decision = StrutDecision::Healthy;
             }
             events[0] = Some(Event::new(tick, Severity::Info, EventCode::SensorRecovered, id, [T::zero(); 2]));
         }
-        if !m.latched() {
+        m.track_flat(l, f);
+        let ip = &p.isolation;
+        let flat_f = ip.flatline_force_ticks > 0 && m.flat_f >= ip.flatline_force_ticks;
+        let flat_l = ip.flatline_length_ticks > 0 && m.flat_l >= ip.flatline_length_ticks;
+        if !m.latched() && !m.sensor_out() && (flat_f || flat_l) {
+            let (sensor, value) = if flat_f { (SensorRef::LoadCell(idx), f) } else { (SensorRef::Length(idx), l) };
+            let finding = if value == T::zero() { SensorFinding::Dead } else { SensorFinding::Frozen };
+            events[1] = Some(Self::sensor_finding(m, sensor, finding, value, tick));
+        } else if !m.latched() && !m.sensor_out() {
             let u = saturate(u, sp.actuator_force_limit_n);
-            m.raw.push(RawSample { dl, f, u });
+            m.raw.push(RawSample { dl, f, u, pre });
+            let mut newest = None;
             if m.raw.len() >= FDI_RATE_FIT_LEN {
                 let (mut r, f_c) = residual(&m.raw, &sp, p.sample_rate_hz);
                 let sf = p.scale_error * f_c;
                 r.q = r.r * r.r / (sigma_r * sigma_r + sf * sf);
                 m.report.residual_n = r.r;
                 m.res.push(r);
+                newest = Some(r);
             }
             let w = p.residual_window_ticks;
             let exceed = if m.res.len() >= w {
-                let (mut e, mut ru, mut uu) = (T::zero(), T::zero(), T::zero());
+                let (mut e, mut ru, mut uu, mut top) = (T::zero(), T::zero(), T::zero(), T::zero());
                 for s in m.res.newest(w) {
                     let x = s.r / sigma_r;
                     e += s.q;
+                    top = top.max(s.q);
                     ru += x * s.u;
                     uu += s.u * s.u;
                 }
@@ -345,7 +443,9 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 let z = if norm > c::<T>(0.1) * sigma_r { ru / norm } else { T::zero() };
                 m.report.energy = e;
                 m.report.matched = z;
-                e > p.energy_threshold || z.abs() > p.matched_threshold
+                // Without its largest term: one outlier (a spike) does not make a fault,
+                // and a failure's residual, large on every sample, barely notices.
+                e - top > p.energy_threshold || z.abs() > p.matched_threshold
             } else {
                 false
             };
@@ -355,11 +455,50 @@ impl<T: RealField + Copy> StrutFdi<T> {
                     m.report.decision = StrutDecision::Suspect;
                     m.report.detected_tick = Some(tick);
                     m.iso = Isolation::new();
+                    m.slow = None;
+                    m.inconclusive = 0;
                     Some(Event::new(tick, Severity::Warning, EventCode::FaultDetected, id, [m.report.energy, m.report.matched]))
                 }
                 StrutDecision::Suspect => {
-                    m.iso.add(dl, f);
-                    isolate(m, p, sigma_l, tick, id)
+                    let k = p.isolation_window_ticks;
+                    let flat =
+                        (ip.flatline_force_ticks > 0 && m.flat_f as usize >= k) || (ip.flatline_length_ticks > 0 && m.flat_l as usize >= k);
+                    let outcome = match (m.slow.as_mut(), newest) {
+                        (Some(slow), Some(res)) => {
+                            slow.add(&res, ip.slow_window_ticks, balance_n);
+                            decide_slow(slow, p, id)
+                        }
+                        (Some(slow), None) => decide_slow(slow, p, id),
+                        (None, res) => {
+                            if let Some(res) = res {
+                                m.iso.add(dl, &res);
+                            }
+                            decide(m, p, sigma_r, sigma_l, id, flat)
+                        }
+                    };
+                    let stat = m.iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
+                    match outcome {
+                        Outcome::Pending => None,
+                        Outcome::Strut(kind, fraction) => Some(latch(m, kind, fraction, stat, tick, id)),
+                        Outcome::Sensor(sensor, finding, value) => Some(Self::sensor_finding(m, sensor, finding, value, tick)),
+                        Outcome::StartSlow => {
+                            m.slow = Some(Slow::new());
+                            m.iso = Isolation::new();
+                            None
+                        }
+                        Outcome::Inconclusive => {
+                            m.iso = Isolation::new();
+                            m.slow = None;
+                            m.inconclusive = m.inconclusive.saturating_add(1);
+                            if m.exceed == 0 {
+                                m.report.decision = StrutDecision::Healthy;
+                                m.inconclusive = 0;
+                                Some(Event::new(tick, Severity::Info, EventCode::FaultCleared, id, [m.report.energy, T::zero()]))
+                            } else {
+                                None
+                            }
+                        }
+                    }
                 }
                 _ => None,
             };
@@ -435,12 +574,12 @@ mod tests {
     #[test]
     fn residual_of_an_exact_law_is_zero() {
         let sp = strut();
-        let mut ring = Ring::<RawSample<f64>, FDI_RATE_FIT_LEN>::new(RawSample { dl: 0.0, f: 0.0, u: 0.0 });
+        let mut ring = Ring::<RawSample<f64>, FDI_RATE_FIT_LEN>::new(RawSample { dl: 0.0, f: 0.0, u: 0.0, pre: 0.0 });
         // A linear stretch: the line fit is exact, so is the residual.
         for j in 0..7 {
             let t = j as f64 * 1e-3;
             let (dl, rate, u) = (1e-5 + 3e-4 * t, 3e-4, 0.2);
-            ring.push(RawSample { dl, f: 1e5 * dl + 200.0 * rate - u, u });
+            ring.push(RawSample { dl, f: 1e5 * dl + 200.0 * rate - u, u, pre: 0.0 });
         }
         let (r, f_c) = residual(&ring, &sp, 1000.0);
         assert!(r.r.abs() < 1e-9, "{}", r.r);
@@ -539,9 +678,18 @@ mod tests {
         let d = fdi.decisions();
         assert_eq!(&d[..4], &[StrutDecision::SensorFault; 4]);
         assert_eq!(&d[4..6], &[StrutDecision::Healthy; 2]);
-        let kinds: [f64; 4] = core::array::from_fn(|k| log.iter().nth(k).unwrap().values[0]);
+        let faults = || log.iter().filter(|e| e.code == EventCode::SensorFault);
+        let kinds: [f64; 4] = core::array::from_fn(|k| faults().nth(k).unwrap().values[0]);
         assert_eq!(kinds, [1.0, 1.0, 2.0, 3.0]);
-        assert!(log.iter().all(|e| e.code == EventCode::SensorFault));
+        // Each invalid reading is also reported once as that sensor's finding (Invalid).
+        let invalid = f64::from(SensorFinding::Invalid.code());
+        let isolated: [(u8, f64); 4] = core::array::from_fn(|k| {
+            let e = log.iter().filter(|e| e.code == EventCode::SensorIsolated).nth(k).unwrap();
+            (e.strut, e.values[0])
+        });
+        let sensors = [SensorRef::Length(0), SensorRef::LoadCell(1), SensorRef::Length(2), SensorRef::LoadCell(3)];
+        assert_eq!(isolated, core::array::from_fn(|k| (sensors[k].code(), invalid)));
+        assert_eq!(log.iter().count(), 8);
         // Good readings again: recovered, monitoring restarts.
         run(&mut fdi, &mut log, &|_| {});
         assert_eq!(fdi.decisions(), [StrutDecision::Healthy; MAX_STRUTS]);

@@ -42,6 +42,77 @@ pub struct DitherParams<T> {
     pub period_ticks: u32,
 }
 
+/// The slowly modulated preload through the strut actuators: a static prestress that
+/// makes each strut's own spring carry a known force, so a passive strut (actuator lost)
+/// tells itself apart from a fractured one at once, and whose modulation lets a stiffness
+/// loss tell itself apart from a sensor offset (see the [parent module](super)).
+/// `u_i(tick) = pattern_i (1 + depth sin(2 pi (tick mod P) / P))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreloadParams<T> {
+    /// Mean preload of each strut, N (positive: extending); zeros: no preload. The host
+    /// derives it from a rigid heave of the up platform, `k_i (n_i . z) delta_0`, which
+    /// every strut's spring absorbs (the load cells of a healthy platform read no
+    /// static force).
+    pub pattern_n: [T; MAX_STRUTS],
+    /// Modulation depth, `0 <= depth < 1` (the preload never crosses zero).
+    pub depth: T,
+    /// Modulation period, base ticks (>= 4).
+    pub period_ticks: u32,
+}
+
+impl<T: RealField + Copy> Default for PreloadParams<T> {
+    fn default() -> Self {
+        Self { pattern_n: [T::zero(); MAX_STRUTS], depth: T::zero(), period_ticks: 1000 }
+    }
+}
+
+/// What the isolation step needs beyond the detection's parameters (see the
+/// [parent module](super)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsolationParams<T> {
+    /// Passive-law threshold on `sum (r - u)^2 / sigma_r^2` over `K` samples: below it
+    /// the strut behaves as a spring and damper without its actuator.
+    pub passive_law_threshold: T,
+    /// Constant-offset threshold on `sum (r - r_mean)^2 / sigma_r^2` over `K` samples.
+    pub offset_threshold: T,
+    /// Half-width of the band about 1 in which the regression coefficient of the
+    /// residual on the actuator force marks a strut failure (the residual carries the
+    /// actuator's force); outside it the change is a sensor's or a passive law's.
+    pub dither_coefficient_band: T,
+    /// Samples of the slow regression that separates a stiffness or damping loss from a
+    /// sensor offset or drift (a multiple of the preload period is best), `>= 16`.
+    pub slow_window_ticks: u32,
+    /// Significance of a slow-regression coefficient, sigmas.
+    pub slow_threshold: T,
+    /// Exact repeats of a load-cell reading that mark it dead or frozen (0: test off,
+    /// e.g. for noise-free sensors, which repeat by nature).
+    pub flatline_force_ticks: u32,
+    /// The same for a length encoder.
+    pub flatline_length_ticks: u32,
+    /// Unit vector of each strut, down joint to up joint, up frame (the force balance
+    /// that tells a load cell's offset from an encoder's).
+    pub axes_up: [[T; 3]; MAX_STRUTS],
+    /// Inconclusive isolation rounds after which a strut's sensors are declared noisy.
+    pub max_inconclusive_rounds: u32,
+}
+
+impl<T: RealField + Copy> Default for IsolationParams<T> {
+    fn default() -> Self {
+        let z = T::zero();
+        Self {
+            passive_law_threshold: z,
+            offset_threshold: z,
+            dither_coefficient_band: c(0.5),
+            slow_window_ticks: 1000,
+            slow_threshold: c(11.0),
+            flatline_force_ticks: 0,
+            flatline_length_ticks: 0,
+            axes_up: [[z; 3]; MAX_STRUTS],
+            max_inconclusive_rounds: 3,
+        }
+    }
+}
+
 /// Everything the FDI needs. Build with [`FdiParams::suggested`] (thresholds derived
 /// from the noise) and check with [`FdiParams::validate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +158,10 @@ pub struct FdiParams<T> {
     /// The known dither through the strut actuators that makes the failures
     /// observable (amplitude N, period base ticks; see the [module docs](self)).
     pub dither: DitherParams<T>,
+    /// The modulated preload (zeros: none).
+    pub preload: PreloadParams<T>,
+    /// The isolation step's thresholds and windows.
+    pub isolation: IsolationParams<T>,
 }
 
 /// Why FDI parameters were refused. `name` is the field, as written in [`FdiParams`].
@@ -138,7 +213,9 @@ impl fmt::Display for FdiParamError {
             FdiParamError::BadStrut { strut, name } => write!(f, "struts[{strut}].{name}: must be finite and positive"),
             FdiParamError::StrutCount => write!(f, "n_struts: must be {MIN_STRUTS} to {MAX_STRUTS}"),
             FdiParamError::OutOfRange { name } => write!(f, "{name}: out of range (windows 2 or 3 to {FDI_MAX_WINDOW}, counts >= 1)"),
-            FdiParamError::DitherAboveActuatorLimit => write!(f, "dither.amplitude_n: exceeds a strut's actuator_force_limit_n"),
+            FdiParamError::DitherAboveActuatorLimit => {
+                write!(f, "dither.amplitude_n: with the preload, exceeds a strut's actuator_force_limit_n")
+            }
         }
     }
 }
@@ -200,6 +277,8 @@ impl<T: RealField + Copy> FdiParams<T> {
             length_range_margin_m: stroke * c(0.2),
             force_range_max_n: k_stroke * c(10.0),
             dither: DitherParams { amplitude_n: T::zero(), period_ticks: 4 },
+            preload: PreloadParams::default(),
+            isolation: IsolationParams::default(),
         };
         p.derive_thresholds();
         p
@@ -214,6 +293,31 @@ impl<T: RealField + Copy> FdiParams<T> {
         self.matched_threshold = (c::<T>(2.0) * x * a).sqrt();
         self.zero_force_threshold = chi_square_bound(k, x, T::one());
         self.frozen_length_threshold = chi_square_bound(k.saturating_sub(1), x, T::one());
+        // Residual statistics count the fits' correlation, as the detection's do.
+        self.isolation.passive_law_threshold = chi_square_bound(k, x, a);
+        self.isolation.offset_threshold = chi_square_bound(k.saturating_sub(1), x, a);
+        self.isolation.slow_threshold = (c::<T>(2.0) * x * a).sqrt();
+    }
+
+    /// The preload of base tick `tick`, N, by strut index (zeros without a preload).
+    /// Exact phase for any tick (`tick mod P` in integers).
+    pub fn preload_command(&self, tick: u64) -> [T; MAX_STRUTS] {
+        let p = &self.preload;
+        let mut u = p.pattern_n;
+        let n = usize::from(self.n_struts).min(MAX_STRUTS);
+        for x in u.iter_mut().skip(n) {
+            *x = T::zero();
+        }
+        let period = u64::from(p.period_ticks);
+        if p.depth == T::zero() || period == 0 {
+            return u;
+        }
+        let k = tick.checked_rem(period).unwrap_or(0);
+        let m = T::one() + p.depth * (T::two_pi() * c::<T>(k as f64) / c::<T>(period as f64)).sin();
+        for x in u.iter_mut() {
+            *x *= m;
+        }
+        u
     }
 
     /// The parameters of the struts in use, the first `n_struts` of `struts`.
@@ -259,6 +363,17 @@ impl<T: RealField + Copy> FdiParams<T> {
         u
     }
 
+    /// The whole excitation of base tick `tick`, N: the dither plus the preload, what
+    /// the fault-aware law adds to each strut's command (see `StrutFdi::excitation_command`,
+    /// the same values with the dither looked up).
+    pub fn excitation_command(&self, tick: u64) -> [T; MAX_STRUTS] {
+        let mut u = self.dither_command(tick);
+        for (x, p) in u.iter_mut().zip(self.preload_command(tick).iter()) {
+            *x += *p;
+        }
+        u
+    }
+
     /// Checks every field: strut count; per used strut finite, `k`, `l0`, stroke and
     /// actuator limit positive, `c` not negative; rate and noises positive; windows in
     /// range; thresholds positive; dither amplitude within every actuator limit, period >= 3.
@@ -288,6 +403,17 @@ impl<T: RealField + Copy> FdiParams<T> {
             if self.dither.amplitude_n > s.actuator_force_limit_n {
                 return Err(FdiParamError::DitherAboveActuatorLimit);
             }
+            let pre = self.preload.pattern_n.get(usize::from(i)).copied().unwrap_or(T::zero());
+            if !pre.is_finite() {
+                return Err(FdiParamError::NotFinite { name: "preload.pattern_n" });
+            }
+            if pre.abs() * (T::one() + self.preload.depth.abs()) + self.dither.amplitude_n > s.actuator_force_limit_n {
+                return Err(FdiParamError::DitherAboveActuatorLimit);
+            }
+            let axis = self.isolation.axes_up.get(usize::from(i)).copied().unwrap_or([T::zero(); 3]);
+            if !axis.iter().all(|x| x.is_finite()) {
+                return Err(FdiParamError::NotFinite { name: "isolation.axes_up" });
+            }
         }
         check(self.sample_rate_hz, "sample_rate_hz", true)?;
         check(self.length_noise_m, "length_noise_m", true)?;
@@ -314,6 +440,24 @@ impl<T: RealField + Copy> FdiParams<T> {
         }
         if self.dither.period_ticks < 3 {
             return Err(FdiParamError::OutOfRange { name: "dither.period_ticks" });
+        }
+        check(self.preload.depth, "preload.depth", false)?;
+        if self.preload.depth >= T::one() {
+            return Err(FdiParamError::OutOfRange { name: "preload.depth" });
+        }
+        if self.preload.period_ticks < 4 {
+            return Err(FdiParamError::OutOfRange { name: "preload.period_ticks" });
+        }
+        let iso = &self.isolation;
+        check(iso.passive_law_threshold, "isolation.passive_law_threshold", true)?;
+        check(iso.offset_threshold, "isolation.offset_threshold", true)?;
+        check(iso.dither_coefficient_band, "isolation.dither_coefficient_band", true)?;
+        check(iso.slow_threshold, "isolation.slow_threshold", true)?;
+        if iso.dither_coefficient_band > T::one() {
+            return Err(FdiParamError::OutOfRange { name: "isolation.dither_coefficient_band" });
+        }
+        if iso.slow_window_ticks < 16 {
+            return Err(FdiParamError::OutOfRange { name: "isolation.slow_window_ticks" });
         }
         Ok(())
     }

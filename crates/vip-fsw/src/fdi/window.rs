@@ -59,6 +59,8 @@ pub(crate) struct RawSample<T> {
     pub(crate) dl: T,
     pub(crate) f: T,
     pub(crate) u: T,
+    /// The preload part of `u`, N (exact: the command, no sensor in it).
+    pub(crate) pre: T,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +71,19 @@ pub(crate) struct ResidualSample<T> {
     /// with `f_c` the load cell at the centre sample (computed once, when the sample
     /// enters the window).
     pub(crate) q: T,
+    /// The load cell at the centre sample, N.
+    pub(crate) f: T,
+    /// The preload acting at the centre sample, N: the slow regression's regressor (a
+    /// command, so free of the sensors' errors, unlike the measured spring force).
+    pub(crate) pre: T,
+}
+
+impl<T: RealField + Copy> ResidualSample<T> {
+    /// All zero.
+    pub(crate) fn zero() -> Self {
+        let z = T::zero();
+        Self { r: z, u: z, q: z, f: z, pre: z }
+    }
 }
 
 /// `sat(u, limit)` as the actuator applies it (NaN gives no force).
@@ -104,9 +119,9 @@ pub(crate) fn residual<T: RealField + Copy>(
             centre = Some(*s);
         }
     }
-    let Some(centre) = centre else { return (ResidualSample { r: T::zero(), u: T::zero(), q: T::zero() }, T::zero()) };
+    let Some(centre) = centre else { return (ResidualSample::zero(), T::zero()) };
     let dl_bar = sum / m;
     let rate = sum_t * rate_hz / stt;
     let predicted = sp.stiffness_n_m * dl_bar + sp.damping_n_s_m * rate - centre.u;
-    (ResidualSample { r: centre.f - predicted, u: centre.u, q: T::zero() }, centre.f)
+    (ResidualSample { r: centre.f - predicted, u: centre.u, q: T::zero(), f: centre.f, pre: centre.pre }, centre.f)
 }

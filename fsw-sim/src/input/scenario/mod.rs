@@ -157,11 +157,14 @@ pub const DEFAULT_DITHER_N: f64 = 0.25;
 pub struct FaultAwareSettings {
     /// Amplitude of the strut monitor's actuator dither, N (0: off).
     pub dither_n: f64,
+    /// The sensors are noisy (`[disturbances] sensor_noise`): the monitor's flatline test
+    /// is on only then (noise-free readings repeat by nature).
+    pub sensor_noise: bool,
 }
 
 impl Default for FaultAwareSettings {
     fn default() -> Self {
-        Self { dither_n: DEFAULT_DITHER_N }
+        Self { dither_n: DEFAULT_DITHER_N, sensor_noise: true }
     }
 }
 

@@ -214,7 +214,7 @@ fn names(doc: &Doc<'_>, file: &FileScenario) -> Result<(StrutModel, ControllerKi
     let strut_model = StrutModel::parse(&file.strut_model)
         .ok_or_else(|| doc.invalid(&[key("strut_model")], "", "unknown strut model (expected \"massless\" or \"two-piece\")"))?;
     let controller = ControllerKind::parse(&file.controller).map_err(|reason| doc.invalid(&[key("controller")], "", reason))?;
-    let mut fault_aware = FaultAwareSettings::default();
+    let mut fault_aware = FaultAwareSettings { sensor_noise: file.disturbances.sensor_noise, ..FaultAwareSettings::default() };
     if let Some(fa) = &file.fault_aware {
         let k = [key("fault_aware"), key("dither")];
         doc.finite(&k, fa.dither)?;
