@@ -53,7 +53,7 @@ pub fn disturbed(reference: &PlantState) -> PlantState {
 /// Fills the strut samples of `frame` for struts stretched by `stretch(j)` m from their
 /// natural lengths `l0`, stiffness `k` (N/m), each carrying what the force law gives with
 /// its actuator force `u[j]` acting (tension positive, `k x - u`; the damper left out),
-/// except strut index `fractured`, whose load cell reads zero (a fracture).
+/// except strut index `fractured`, whose load cell reads only its noise (a fracture).
 pub fn fill_struts<T: RealField + Copy>(
     frame: &mut vip_fsw::SensorFrame<T>,
     l0: &[f64],
@@ -63,10 +63,16 @@ pub fn fill_struts<T: RealField + Copy>(
     fractured: Option<usize>,
 ) {
     let c = |x: f64| nalgebra::convert::<f64, T>(x);
+    // Deterministic readout noise at the reference sensors' levels (1e-7 m, 0.01 N, uniform
+    // here): a real sensor never repeats a reading for long, and the FDI takes a reading
+    // that stays bit-identical for many ticks as a dead or frozen sensor.
+    let tick = frame.tick;
+    let noise = |j: usize, salt: u64| ((tick.wrapping_mul(7919).wrapping_add(j as u64 * 104_729 + salt)) % 1000) as f64 / 1000.0 - 0.5;
     for (j, (l0, u)) in l0.iter().zip(u).enumerate() {
         let x = stretch(j);
-        frame.strut_length_m[j] = c(l0 + x);
-        frame.strut_force_n[j] = if fractured == Some(j) { T::zero() } else { c(k * x) - *u };
+        frame.strut_length_m[j] = c(l0 + x + 2e-7 * noise(j, 0));
+        let f = if fractured == Some(j) { 0.0 } else { k * x };
+        frame.strut_force_n[j] = c(f + 0.02 * noise(j, 500_009)) - if fractured == Some(j) { T::zero() } else { *u };
     }
 }
 

@@ -76,7 +76,8 @@ fn run_with(cfg: &VipConfig, params: &FdiParams<f64>, failure: Option<Failure>, 
         let inputs = Inputs { force_up_n, torque_up_nm, strut_actuator_n: u, ..Inputs::default() };
         let eval = plant.evaluate(&inputs).expect("evaluates");
         let m = sensors.sample(tick, t, plant.state(), &eval, &gimbals);
-        fdi.step(&sensor_frame(m), &u, &mut log);
+        let m = sensor_frame(m);
+        fdi.step(&m, &u, &mut log);
         let n = log.drain(&mut drained);
         out.events.extend_from_slice(&drained[..n]);
         if out.events.is_empty() {

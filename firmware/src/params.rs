@@ -141,7 +141,9 @@ pub fn params() -> FaultAwareParams<f32> {
             isolation: IsolationParams {
                 passive_law_threshold: 179.66563,
                 offset_threshold: 173.98979,
-                dither_coefficient_band: 0.5,
+                rotor_line_hz: 100.020836,
+                held_line_threshold: 36.0,
+                held_dither_threshold: 72.0,
                 slow_window_ticks: 1000,
                 slow_threshold: 10.954452,
                 flatline_force_ticks: 7,
@@ -157,6 +159,8 @@ pub fn params() -> FaultAwareParams<f32> {
                     [0.0, 0.0, 0.0],
                 ],
                 max_inconclusive_rounds: 3,
+                platform_motion_threshold: 400.0,
+                spike_count: 3,
             },
         },
         table: ReconfigTable {

@@ -102,6 +102,11 @@ pub const DITHER_TABLE_TICKS: usize = 4;
 /// probability under Gaussian noise is bounded by `exp(-x)` (`exp(-30) = 9.4e-14`, so
 /// 8 struts tested at 1 kHz for an hour expect 3e-6 false alarms).
 pub const FDI_SUGGESTED_TAIL_EXPONENT: f64 = 30.0;
+
+/// Probability, under white residual noise, that one isolation round's held-strut
+/// signature passes either of its two tests (each at this level): what a noisy load
+/// cell on a quiet platform risks of being taken for a stuck strut per round.
+pub const FDI_HELD_TAIL_PROBABILITY: f64 = 1.0e-4;
 /// Suggested inflation of the residual thresholds' deviation terms for the correlation
 /// the overlapping line fits put between successive residuals (computed 1.6, see
 /// [`fdi`](crate::fdi)).

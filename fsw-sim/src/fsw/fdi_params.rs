@@ -132,6 +132,11 @@ pub fn fdi_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64)
     for (slot, a) in p.isolation.axes_up.iter_mut().zip(axes.iter()) {
         *slot = [c(a.x), c(a.y), c(a.z)];
     }
+    // The rotors' mean speed: their imbalance is the line a held strut's load cell
+    // carries (a few rpm apart, they stay in phase over the signature's 8 ms).
+    let rpm = cfg.cmg.cmgs.iter().map(|g| g.rotor_speed_rpm).sum::<f64>() / cfg.cmg.cmgs.len().max(1) as f64;
+    let line_hz = rpm / 60.0;
+    p.isolation.rotor_line_hz = c(if line_hz > 0.0 && 2.0 * line_hz < cfg.sensors.strut_sensor_rate_hz { line_hz } else { 0.0 });
     let m = &cfg.sensors.models.strut;
     // The float type's relative resolution (f32: 1.2e-7, f64: 2.2e-16).
     let eps = if T::default_epsilon() > nalgebra::convert::<f64, T>(1e-10) { f64::from(f32::EPSILON) } else { f64::EPSILON };

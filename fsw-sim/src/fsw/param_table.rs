@@ -301,13 +301,17 @@ fn fdi_params(p: &FdiParams<f32>) -> anyhow::Result<Expr> {
     let IsolationParams {
         passive_law_threshold,
         offset_threshold,
-        dither_coefficient_band,
+        rotor_line_hz,
+        held_line_threshold,
+        held_dither_threshold,
         slow_window_ticks,
         slow_threshold,
         flatline_force_ticks,
         flatline_length_ticks,
         axes_up,
         max_inconclusive_rounds,
+        platform_motion_threshold,
+        spike_count,
     } = isolation;
     let preload = Expr::Struct(
         "PreloadParams",
@@ -318,13 +322,17 @@ fn fdi_params(p: &FdiParams<f32>) -> anyhow::Result<Expr> {
         vec![
             ("passive_law_threshold", f(*passive_law_threshold)?),
             ("offset_threshold", f(*offset_threshold)?),
-            ("dither_coefficient_band", f(*dither_coefficient_band)?),
+            ("rotor_line_hz", f(*rotor_line_hz)?),
+            ("held_line_threshold", f(*held_line_threshold)?),
+            ("held_dither_threshold", f(*held_dither_threshold)?),
             ("slow_window_ticks", lit(slow_window_ticks)),
             ("slow_threshold", f(*slow_threshold)?),
             ("flatline_force_ticks", lit(flatline_force_ticks)),
             ("flatline_length_ticks", lit(flatline_length_ticks)),
             ("axes_up", array(axes_up, |a: &[f32; 3]| array(a, |x: &f32| f(*x)))?),
             ("max_inconclusive_rounds", lit(max_inconclusive_rounds)),
+            ("platform_motion_threshold", f(*platform_motion_threshold)?),
+            ("spike_count", lit(spike_count)),
         ],
     );
     Ok(Expr::Struct(

@@ -9,12 +9,31 @@
 //! ```text
 //!   F     = sum f^2 / sigma_f^2                     zero force          -> fractured
 //!   A     = sum (r - u)^2 / sigma_r^2               passive law holds   -> actuator lost
-//!   alpha = sum (r - r_bar)(u - u_bar) / sum (u - u_bar)^2     the residual carries the actuator's force?
 //!   O     = sum (r - r_bar)^2 / sigma_r^2           constant residual   -> slow regression
 //!   Lv    = sum (l - l_bar)^2 / sigma_l^2           frozen length       -> stuck
 //! ```
 //!
-//! and the slow regression over `N` samples, `r_j = a + b t_j + g p_j` (`p_j` the preload
+//! Stuck needs `Lv` within the noise and a second sign that the strut is a rigid link:
+//!
+//! - the platform moves around it: another healthy strut's length scatters beyond
+//!   [`platform_motion_threshold`](super::IsolationParams) over the rate-fit window
+//!   while this one's does not (the kinematic consistency of the lengths), or
+//! - the held-strut signature: over the newest `K + 6` residuals, the fit
+//!   `r = a + b u + c cos(w t) + s sin(w t)`, `w` the CMG rotors' line. A held strut's
+//!   load cell reads the constraint force, which carries the rotors' imbalance force
+//!   the suspension kept from the bus (about a newton at 100 Hz on the reference
+//!   platform, `F` of `(c, s)` in the hundreds) and, at the dither's 250 Hz, far above
+//!   the suspension modes, what keeps the mass-dominated platform from accelerating
+//!   along the strut: `b = 1 - sum_j (G_ij / G_ii) cos(phi_j - phi_i)` with `G` the
+//!   struts' mobility, not the quasi-static 1 (-1.1 for strut 4 of the reference
+//!   platform). Either `F` or `t^2` of `b` beyond its white-noise tail
+//!   ([`FDI_HELD_TAIL_PROBABILITY`](crate::consts::FDI_HELD_TAIL_PROBABILITY) each)
+//!   marks the strut held.
+//!
+//! A load cell's noise or spikes on a quiet platform are white: neither test passes but
+//! at that tail probability per round, and the rounds end as the sensor's finding.
+//!
+//! The slow regression over `N` samples, `r_j = a + b t_j + g p_j` (`p_j` the preload
 //! acting at the sample: a command, so without the encoder's noise, which in the measured
 //! spring force would bias `g` towards -1; `t_j` in `[-1/2, 1/2]`), with each coefficient's
 //! significance from the fit's own scatter. A stiffness loss `phi` leaves the six-strut
@@ -26,12 +45,13 @@
 //! true forces: the platform's only external forces are the struts') moves with the
 //! residual, the encoder's if it does not.
 
-use nalgebra::{Matrix3, RealField, Vector3};
+use nalgebra::{Matrix3, Matrix4, RealField, Vector3, Vector4};
 
 use super::kinds::{FaultKind, StrutDecision};
 use super::params::FdiParams;
-use super::window::ResidualSample;
+use super::window::{ResidualSample, Ring};
 use super::{Monitor, c, from_usize};
+use crate::consts::FDI_MAX_WINDOW;
 use crate::events::{Event, EventCode, Severity};
 use crate::sensor_ref::{SensorFinding, SensorRef};
 
@@ -46,14 +66,10 @@ pub(crate) struct Isolation<T> {
     pub(crate) sum_x2: T,
     /// `sum (r - u)^2`, N^2.
     sum_a2: T,
-    /// Residual and actuator sums, relative to the first sample's (keeps f32 digits).
+    /// Residual sums, relative to the first sample's (keeps f32 digits).
     ref_r: T,
-    ref_u: T,
     sum_r: T,
     sum_r2: T,
-    sum_u: T,
-    sum_u2: T,
-    sum_ru: T,
     /// Largest single energy term and the sum of them (a spike dominates its window).
     max_q: T,
     sum_q: T,
@@ -62,23 +78,7 @@ pub(crate) struct Isolation<T> {
 impl<T: RealField + Copy> Isolation<T> {
     pub(crate) fn new() -> Self {
         let z = T::zero();
-        Self {
-            n: 0,
-            sum_f2: z,
-            ref_dl: z,
-            sum_x: z,
-            sum_x2: z,
-            sum_a2: z,
-            ref_r: z,
-            ref_u: z,
-            sum_r: z,
-            sum_r2: z,
-            sum_u: z,
-            sum_u2: z,
-            sum_ru: z,
-            max_q: z,
-            sum_q: z,
-        }
+        Self { n: 0, sum_f2: z, ref_dl: z, sum_x: z, sum_x2: z, sum_a2: z, ref_r: z, sum_r: z, sum_r2: z, max_q: z, sum_q: z }
     }
 
     /// One fresh sample: the newest length `dl` (`l - l0`, m) and the newest residual sample.
@@ -86,7 +86,6 @@ impl<T: RealField + Copy> Isolation<T> {
         if self.n == 0 {
             self.ref_dl = dl;
             self.ref_r = res.r;
-            self.ref_u = res.u;
         }
         let x = dl - self.ref_dl;
         self.sum_f2 += res.f * res.f;
@@ -94,12 +93,9 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x2 += x * x;
         let a = res.r - res.u;
         self.sum_a2 += a * a;
-        let (r, u) = (res.r - self.ref_r, res.u - self.ref_u);
+        let r = res.r - self.ref_r;
         self.sum_r += r;
         self.sum_r2 += r * r;
-        self.sum_u += u;
-        self.sum_u2 += u * u;
-        self.sum_ru += r * u;
         self.max_q = self.max_q.max(res.q);
         self.sum_q += res.q;
         self.n = self.n.saturating_add(1);
@@ -115,16 +111,71 @@ impl<T: RealField + Copy> Isolation<T> {
         let n = from_usize::<T>(self.n.max(1));
         (self.sum_r2 - self.sum_r * self.sum_r / n).max(T::zero())
     }
+}
 
-    /// The centred regression coefficient of the residual on the actuator force, and
-    /// whether the force varied enough to tell (`sum (u - u_bar)^2 > 0`).
-    fn dither_coefficient(&self, sigma_r: T) -> Option<T> {
-        let n = from_usize::<T>(self.n.max(1));
-        let suu = self.sum_u2 - self.sum_u * self.sum_u / n;
-        let sru = self.sum_ru - self.sum_r * self.sum_u / n;
-        // The force must vary by more than the residual noise over the window.
-        (suu > sigma_r * sigma_r).then(|| sru / suu)
+/// Residuals the held-strut signature fits: the isolation window and the six before it
+/// (eight residual degrees of freedom: with four, the tails at 1e-4 sit above what a
+/// held strut's imperfect rotor line gives in closed loop).
+pub(crate) fn held_window(isolation_window_ticks: usize) -> usize {
+    isolation_window_ticks.saturating_add(6).min(FDI_MAX_WINDOW)
+}
+
+/// The held-strut signature over the newest [`held_window`] residuals (module docs):
+/// the least-squares fit `r = a + b u + c cos(w t) + s sin(w t)` (`w` the rotor line,
+/// left out at 0 Hz) gives `F` of the pair `(c, s)` and `t^2` of `b`; the strut looks held
+/// if either passes its threshold.
+fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WINDOW>, p: &FdiParams<T>) -> bool {
+    let n = held_window(p.isolation_window_ticks);
+    if res.len() < n || n < 6 {
+        return false;
     }
+    let ip = &p.isolation;
+    let line = ip.rotor_line_hz > T::zero();
+    let w = T::two_pi() * ip.rotor_line_hz / p.sample_rate_hz;
+    // Normal equations of [1, u, cos, sin] (the reduced fit is the top-left 2x2 block),
+    // residuals relative to the first one's (keeps f32 digits); consecutive samples are
+    // consecutive ticks (a gap restarts the windows).
+    let (mut xtx, mut xtr, mut rtr) = (Matrix4::<T>::zeros(), Vector4::<T>::zeros(), T::zero());
+    let r0 = res.newest(n).next().map_or(T::zero(), |s| s.r);
+    for (j, s) in res.newest(n).enumerate() {
+        let phase = w * from_usize::<T>(j);
+        let x =
+            if line { Vector4::new(T::one(), s.u, phase.cos(), phase.sin()) } else { Vector4::new(T::one(), s.u, T::zero(), T::zero()) };
+        let r = s.r - r0;
+        xtx += x * x.transpose();
+        xtr += x * r;
+        rtr += r * r;
+    }
+    if !line {
+        // Keeps the matrix invertible: the line's unknowns drop out.
+        xtx.m33 = T::one();
+        xtx.m44 = T::one();
+    }
+    let Some(inv) = xtx.try_inverse() else { return false };
+    let beta = inv * xtr;
+    let d = from_usize::<T>(n.saturating_sub(if line { 4 } else { 2 }));
+    let rss = (rtr - beta.dot(&xtr)).max(T::zero());
+    let s2 = rss / d;
+    if s2 <= T::zero() {
+        // An exact fit: noise-free readings, the signature is whatever moves.
+        return beta.y != T::zero() || beta.z != T::zero() || beta.w != T::zero();
+    }
+    let t2 = beta.y * beta.y / (inv.m22 * s2);
+    let held_by_dither = t2 > ip.held_dither_threshold;
+    if !line {
+        return held_by_dither;
+    }
+    // F of the line: (RSS without it - RSS with it) / 2 / s2, from the reduced 2x2 fit.
+    let (a11, a12, a22) = (xtx.m11, xtx.m12, xtx.m22);
+    let det = a11 * a22 - a12 * a12;
+    if det <= T::zero() {
+        return held_by_dither;
+    }
+    let (b0, b1) = (xtr.x, xtr.y);
+    let explained = (a22 * b0 * b0 - c::<T>(2.0) * a12 * b0 * b1 + a11 * b1 * b1) / det;
+    let rss_reduced = (rtr - explained).max(rss);
+    let f = (rss_reduced - rss) / (c::<T>(2.0) * s2);
+    held_by_dither || f > ip.held_line_threshold
 }
 
 /// The slow regression `r = a + b t + g s` over `N` samples (module docs).
@@ -178,16 +229,17 @@ impl<T: RealField + Copy> Slow<T> {
         let [a11, a12, a13, a22, a23, a33] = self.xtx;
         let m = Matrix3::new(a11, a12, a13, a12, a22, a23, a13, a23, a33);
         let inv = m.try_inverse()?;
-        let rhs = Vector3::new(self.xtr[0], self.xtr[1], self.xtr[2]);
+        let [x1, x2, x3] = self.xtr;
+        let rhs = Vector3::new(x1, x2, x3);
         let beta = inv * rhs;
         let dof = c::<T>(f64::from(self.n.saturating_sub(3).max(1)));
         let rss = (self.rtr - beta.dot(&rhs)).max(T::zero());
         let s2 = rss / dof;
-        let t = |i: usize| {
-            let v = inv[(i, i)] * s2;
-            if v > T::zero() { beta[i] / v.sqrt() } else { T::zero() }
+        let t = |b: T, v: T| {
+            let v = v * s2;
+            if v > T::zero() { b / v.sqrt() } else { T::zero() }
         };
-        Some(([beta[0], beta[1], beta[2]], [t(0), t(1), t(2)]))
+        Some(([beta.x, beta.y, beta.z], [t(beta.x, inv.m11), t(beta.y, inv.m22), t(beta.z, inv.m33)]))
     }
 }
 
@@ -208,8 +260,17 @@ pub(crate) enum Outcome<T> {
 
 /// The decision once `K` samples are in (module docs). `flat` tells whether the load
 /// cell or the encoder repeated one value over the whole window (a flat sensor waits
-/// for the flatline test).
-pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigma_r: T, sigma_l: T, strut: u8, flat: bool) -> Outcome<T> {
+/// for the flatline test); `platform_moves` whether another healthy strut's length
+/// moves beyond [`IsolationParams::platform_motion_threshold`](super::IsolationParams).
+pub(crate) fn decide<T: RealField + Copy>(
+    m: &Monitor<T>,
+    p: &FdiParams<T>,
+    sigma_r: T,
+    sigma_l: T,
+    strut: u8,
+    flat: bool,
+    platform_moves: bool,
+) -> Outcome<T> {
     let iso = &m.iso;
     if iso.n < p.isolation_window_ticks {
         return Outcome::Pending;
@@ -226,10 +287,16 @@ pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigm
     if passive_stat < ip.passive_law_threshold {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
-    let carries_actuator = iso.dither_coefficient(sigma_r).is_some_and(|a| (a - T::one()).abs() < ip.dither_coefficient_band);
     let length_stat = iso.length_scatter() / (sigma_l * sigma_l);
-    if carries_actuator {
-        return if length_stat < p.frozen_length_threshold { Outcome::Strut(FaultKind::Stuck, T::zero()) } else { Outcome::Inconclusive };
+    let frozen = length_stat < p.frozen_length_threshold;
+    // Held: the length stays within its noise while the platform moves around it, or
+    // while the load cell carries what only a rigid link carries (module docs).
+    let held = held_signature(&m.res, p);
+    if frozen && (platform_moves || held) {
+        return Outcome::Strut(FaultKind::Stuck, T::zero());
+    }
+    if held {
+        return Outcome::Inconclusive;
     }
     // The residual does not carry the actuator's force: a sensor or a passive law.
     let offset_stat = iso.residual_scatter() / (sigma_r * sigma_r);

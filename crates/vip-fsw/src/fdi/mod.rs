@@ -128,8 +128,15 @@ pub(crate) struct Monitor<T> {
     pub(crate) report: StrutReport<T>,
     /// The slow regression, while a residual offset is being explained.
     pub(crate) slow: Option<Slow<T>>,
-    /// Isolation rounds without a conclusion since the detection.
+    /// Isolation rounds without a conclusion, kept across clears until `quiet` reaches
+    /// the slow window (a noisy sensor trips, clears and trips again).
     pub(crate) inconclusive: u32,
+    /// Samples since the last detection or clear without the detection test tripping.
+    quiet: u32,
+    /// Single-term spikes (one residual term above the energy threshold) and the tick
+    /// of the first of them in the current slow window.
+    spikes: u32,
+    spike_first_tick: u64,
     /// Last load-cell and encoder readings and how many times each repeated exactly.
     last_f: Option<T>,
     last_l: Option<T>,
@@ -148,6 +155,9 @@ impl<T: RealField + Copy> Monitor<T> {
             report: StrutReport::default(),
             slow: None,
             inconclusive: 0,
+            quiet: 0,
+            spikes: 0,
+            spike_first_tick: 0,
             last_f: None,
             last_l: None,
             flat_f: 0,
@@ -169,6 +179,24 @@ impl<T: RealField + Copy> Monitor<T> {
         self.flat_f = if self.last_f == Some(f) { self.flat_f.saturating_add(1) } else { 0 };
         self.last_l = Some(l);
         self.last_f = Some(f);
+    }
+
+    /// `sum (l - l_mean)^2 / sigma_l^2` over the rate-fit window: how much the strut's
+    /// length moves (0 while the window is short or the strut is out of judgement).
+    fn motion(&self, sigma_l: T) -> T {
+        let n = self.raw.len();
+        if n < 3 || self.report.decision != StrutDecision::Healthy || self.sensor_out() {
+            return T::zero();
+        }
+        let first = self.raw.newest(n).next().map_or(T::zero(), |s| s.dl);
+        let (mut s1, mut s2) = (T::zero(), T::zero());
+        for s in self.raw.newest(n) {
+            let x = s.dl - first;
+            s1 += x;
+            s2 += x * x;
+        }
+        let scatter = (s2 - s1 * s1 / from_usize::<T>(n)).max(T::zero());
+        scatter / (sigma_l * sigma_l)
     }
 
     /// Whether the strut is out of judgement for a latched sensor finding.
@@ -323,12 +351,19 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
         // The preload part of the applied force: last tick's command (timing contract).
         let preload = self.params.preload_command(frame.tick.saturating_sub(1));
+        // How much each healthy strut's length moves (the held-strut test's platform motion).
+        let mut motion = [T::zero(); MAX_STRUTS];
+        for ((slot, m), s) in motion.iter_mut().zip(self.monitors.iter()).zip(self.sigma_l.iter()).take(n) {
+            *slot = m.motion(*s);
+        }
+        let thr = self.params.isolation.platform_motion_threshold;
         let readings = frame.strut_length_m.iter().zip(frame.strut_force_n.iter()).zip(applied_force_n.iter());
         for (i, ((&l, &f), &u)) in readings.enumerate().take(n) {
             let axis = self.params.isolation.axes_up.get(i).copied().unwrap_or([T::zero(); 3]);
             let projected = axis.iter().zip(balance.iter()).fold(T::zero(), |acc, (a, b)| acc + *a * *b);
             let pre = preload.get(i).copied().unwrap_or(T::zero());
-            self.sample(i, frame.tick, [l, f, u, pre], projected, log);
+            let moving = motion.iter().take(n).enumerate().any(|(j, x)| j != i && *x > thr);
+            self.sample(i, frame.tick, [l, f, u, pre], [projected, if moving { T::one() } else { T::zero() }], log);
         }
     }
 
@@ -359,8 +394,11 @@ impl<T: RealField + Copy> StrutFdi<T> {
 
     /// One fresh sample of strut index `i`: `[l, f, u, pre]` (length m, load cell N,
     /// applied actuator force N, its preload part N) and the projected force balance.
-    fn sample<const N: usize>(&mut self, i: usize, tick: u64, reading: [T; 4], balance_n: T, log: &mut EventLog<T, N>) {
+    fn sample<const N: usize>(&mut self, i: usize, tick: u64, reading: [T; 4], context: [T; 2], log: &mut EventLog<T, N>) {
         let [l, f, u, pre] = reading;
+        // The projected force balance, N, and whether the platform moves (1) or not (0).
+        let [balance_n, moving] = context;
+        let platform_moves = moving > T::zero();
         let Some(sp) = self.params.struts.get(i).copied() else { return };
         let dl = l - sp.natural_length_m;
         let idx = u8::try_from(i).unwrap_or(u8::MAX);
@@ -402,7 +440,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         let sigma_r = self.sigma_r.get(i).copied().unwrap_or(T::one());
         let sigma_l = self.sigma_l.get(i).copied().unwrap_or(T::one());
         let Some(m) = self.monitors.get_mut(i) else { return };
-        let mut events: [Option<Event<T>>; 2] = [None, None];
+        let mut events: [Option<Event<T>>; 3] = [None, None, None];
         if m.report.sensor_fault.take().is_some() {
             if !m.latched() && !m.sensor_out() {
                 m.report.decision = StrutDecision::Healthy;
@@ -450,13 +488,29 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 false
             };
             m.exceed = if exceed { m.exceed.saturating_add(1) } else { 0 };
+            // A load cell's spike: one residual term beyond the whole window's threshold.
+            let spike = newest.is_some_and(|r| r.q > p.energy_threshold) && !exceed;
+            if spike && ip.spike_count > 0 && m.report.decision == StrutDecision::Healthy {
+                if m.spikes == 0 || tick.saturating_sub(m.spike_first_tick) > u64::from(ip.slow_window_ticks) {
+                    m.spikes = 0;
+                    m.spike_first_tick = tick;
+                }
+                m.spikes = m.spikes.saturating_add(1);
+                if m.spikes >= ip.spike_count {
+                    let v = newest.map_or(T::zero(), |r| r.r);
+                    events[2] = Some(Self::sensor_finding(m, SensorRef::LoadCell(idx), SensorFinding::Spikes, v, tick));
+                }
+            }
+            m.quiet = if exceed { 0 } else { m.quiet.saturating_add(1) };
+            if m.quiet >= ip.slow_window_ticks {
+                m.inconclusive = 0;
+            }
             events[1] = match m.report.decision {
                 StrutDecision::Healthy if m.exceed >= p.debounce_ticks => {
                     m.report.decision = StrutDecision::Suspect;
                     m.report.detected_tick = Some(tick);
                     m.iso = Isolation::new();
                     m.slow = None;
-                    m.inconclusive = 0;
                     Some(Event::new(tick, Severity::Warning, EventCode::FaultDetected, id, [m.report.energy, m.report.matched]))
                 }
                 StrutDecision::Suspect => {
@@ -473,7 +527,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                             if let Some(res) = res {
                                 m.iso.add(dl, &res);
                             }
-                            decide(m, p, sigma_r, sigma_l, id, flat)
+                            decide(m, p, sigma_r, sigma_l, id, flat, platform_moves)
                         }
                     };
                     let stat = m.iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
@@ -492,7 +546,6 @@ impl<T: RealField + Copy> StrutFdi<T> {
                             m.inconclusive = m.inconclusive.saturating_add(1);
                             if m.exceed == 0 {
                                 m.report.decision = StrutDecision::Healthy;
-                                m.inconclusive = 0;
                                 Some(Event::new(tick, Severity::Info, EventCode::FaultCleared, id, [m.report.energy, T::zero()]))
                             } else {
                                 None

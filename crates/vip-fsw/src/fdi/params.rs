@@ -6,9 +6,11 @@ use core::fmt;
 
 use nalgebra::RealField;
 
+use super::isolation::held_window;
 use super::{c, from_usize};
 use crate::consts::{
-    FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, FDI_SUGGESTED_CORRELATION_INFLATION, FDI_SUGGESTED_TAIL_EXPONENT, MAX_STRUTS, MIN_STRUTS,
+    FDI_HELD_TAIL_PROBABILITY, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, FDI_SUGGESTED_CORRELATION_INFLATION, FDI_SUGGESTED_TAIL_EXPONENT,
+    MAX_STRUTS, MIN_STRUTS,
 };
 
 /// One strut as the FDI sees it.
@@ -75,10 +77,14 @@ pub struct IsolationParams<T> {
     pub passive_law_threshold: T,
     /// Constant-offset threshold on `sum (r - r_mean)^2 / sigma_r^2` over `K` samples.
     pub offset_threshold: T,
-    /// Half-width of the band about 1 in which the regression coefficient of the
-    /// residual on the actuator force marks a strut failure (the residual carries the
-    /// actuator's force); outside it the change is a sensor's or a passive law's.
-    pub dither_coefficient_band: T,
+    /// Frequency of the CMG rotors' imbalance, Hz (0: no line): a held strut's load cell
+    /// carries the imbalance force the suspension kept from the bus.
+    pub rotor_line_hz: T,
+    /// Threshold on the held-strut signature's `F` statistic of the rotor line (two
+    /// regressors), from [`FDI_HELD_TAIL_PROBABILITY`](crate::consts::FDI_HELD_TAIL_PROBABILITY).
+    pub held_line_threshold: T,
+    /// Threshold on the square of the held-strut signature's `t` of the actuator force.
+    pub held_dither_threshold: T,
     /// Samples of the slow regression that separates a stiffness or damping loss from a
     /// sensor offset or drift (a multiple of the preload period is best), `>= 16`.
     pub slow_window_ticks: u32,
@@ -92,8 +98,17 @@ pub struct IsolationParams<T> {
     /// Unit vector of each strut, down joint to up joint, up frame (the force balance
     /// that tells a load cell's offset from an encoder's).
     pub axes_up: [[T; 3]; MAX_STRUTS],
-    /// Inconclusive isolation rounds after which a strut's sensors are declared noisy.
+    /// Inconclusive isolation rounds after which a strut's sensors are declared noisy
+    /// (counted across clears until `slow_window_ticks` quiet samples have passed).
     pub max_inconclusive_rounds: u32,
+    /// Platform-motion threshold on another strut's `sum (l - l_mean)^2 / sigma_l^2` over
+    /// the rate-fit window: above it the platform moves, so a strut whose own length
+    /// stays within its noise is held (stuck) whatever its residual's shape.
+    pub platform_motion_threshold: T,
+    /// Single residual terms `r^2 / sigma_r^2` above the detection's energy threshold
+    /// within `slow_window_ticks` that mark the load cell as spiking (a load cell's
+    /// spike moves one residual; an encoder's moves every fit that holds it).
+    pub spike_count: u32,
 }
 
 impl<T: RealField + Copy> Default for IsolationParams<T> {
@@ -102,13 +117,17 @@ impl<T: RealField + Copy> Default for IsolationParams<T> {
         Self {
             passive_law_threshold: z,
             offset_threshold: z,
-            dither_coefficient_band: c(0.5),
+            rotor_line_hz: z,
+            held_line_threshold: z,
+            held_dither_threshold: z,
             slow_window_ticks: 1000,
             slow_threshold: c(11.0),
             flatline_force_ticks: 0,
             flatline_length_ticks: 0,
             axes_up: [[z; 3]; MAX_STRUTS],
             max_inconclusive_rounds: 3,
+            platform_motion_threshold: z,
+            spike_count: 3,
         }
     }
 }
@@ -297,6 +316,16 @@ impl<T: RealField + Copy> FdiParams<T> {
         self.isolation.passive_law_threshold = chi_square_bound(k, x, a);
         self.isolation.offset_threshold = chi_square_bound(k.saturating_sub(1), x, a);
         self.isolation.slow_threshold = (c::<T>(2.0) * x * a).sqrt();
+        // The held-strut fit's tails under white noise (docs of `isolation`): with `d`
+        // residual degrees of freedom, P(F(2, d) > f) = (1 + 2 f / d)^(-d/2) and
+        // P(t^2 > x) <= (1 + x / d)^(-d/2).
+        let d = from_usize::<T>(held_window(k).saturating_sub(4).max(1));
+        let tail = c::<T>(FDI_HELD_TAIL_PROBABILITY).powf(-c::<T>(2.0) / d) - T::one();
+        self.isolation.held_line_threshold = d / c(2.0) * tail;
+        self.isolation.held_dither_threshold = d * tail;
+        // Motion of 10 sigma_l RMS over the rate-fit window: far beyond the noise's
+        // chi-square bound, far below a held strut's ringing (module docs of `isolation`).
+        self.isolation.platform_motion_threshold = c::<T>(100.0) * from_usize::<T>(FDI_RATE_FIT_LEN.saturating_sub(1));
     }
 
     /// The preload of base tick `tick`, N, by strut index (zeros without a preload).
@@ -451,11 +480,14 @@ impl<T: RealField + Copy> FdiParams<T> {
         let iso = &self.isolation;
         check(iso.passive_law_threshold, "isolation.passive_law_threshold", true)?;
         check(iso.offset_threshold, "isolation.offset_threshold", true)?;
-        check(iso.dither_coefficient_band, "isolation.dither_coefficient_band", true)?;
-        check(iso.slow_threshold, "isolation.slow_threshold", true)?;
-        if iso.dither_coefficient_band > T::one() {
-            return Err(FdiParamError::OutOfRange { name: "isolation.dither_coefficient_band" });
+        check(iso.rotor_line_hz, "isolation.rotor_line_hz", false)?;
+        check(iso.held_line_threshold, "isolation.held_line_threshold", true)?;
+        check(iso.held_dither_threshold, "isolation.held_dither_threshold", true)?;
+        if iso.rotor_line_hz * c(2.0) >= self.sample_rate_hz {
+            return Err(FdiParamError::OutOfRange { name: "isolation.rotor_line_hz" });
         }
+        check(iso.slow_threshold, "isolation.slow_threshold", true)?;
+        check(iso.platform_motion_threshold, "isolation.platform_motion_threshold", true)?;
         if iso.slow_window_ticks < 16 {
             return Err(FdiParamError::OutOfRange { name: "isolation.slow_window_ticks" });
         }
