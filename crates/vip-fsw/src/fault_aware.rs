@@ -3,7 +3,8 @@
 //! confirmed.
 //!
 //! ```text
-//!   step(frame):  FDI.step(frame, strut forces applied)  ->  confirmed decisions
+//!   step(frame):  frame = sensor monitor (gyros, star tracker, `gyro_fdi`): the repaired frame
+//!                 FDI.step(frame, strut forces applied)  ->  confirmed decisions
 //!                 new confirmation: failure set += strut, events ModeChange / AxisLost
 //!                 baseline.step_shaped(frame, mode, degraded law of the failure set)
 //!                 strut commands: the FDI dither on the healthy struts (if enabled)
@@ -24,6 +25,7 @@ use crate::estimator::{EstimateStatus, EstimatorNotice};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::fdi::{FaultKind, FdiParamError, FdiParams, StrutDecision, StrutFdi};
 use crate::frame::{ActuatorCommand, Mode, SensorFrame};
+use crate::gyro_fdi::{GyroFdi, GyroFdiParamError, GyroFdiParams};
 use crate::params::{FswParams, ParamError};
 use crate::reconfig::{HoldInputs, ReconfigError, ReconfigTable, degraded_torque};
 
@@ -38,6 +40,8 @@ pub struct FaultAwareParams<T> {
     pub table: ReconfigTable<T>,
     /// Add the FDI's dither to the healthy struts' actuator commands.
     pub dither: bool,
+    /// The attitude sensors' monitor ([`gyro_fdi`](crate::gyro_fdi)).
+    pub gyro: GyroFdiParams<T>,
 }
 
 /// Why the fault-aware controller could not be built.
@@ -51,6 +55,8 @@ pub enum FaultAwareError {
     Table(ReconfigError),
     /// The monitor, the table and the frames disagree on the strut count.
     StrutCount,
+    /// The attitude sensors' monitor's parameters were refused.
+    Sensors(GyroFdiParamError),
 }
 
 impl core::fmt::Display for FaultAwareError {
@@ -60,6 +66,7 @@ impl core::fmt::Display for FaultAwareError {
             Self::Fdi(e) => write!(f, "strut monitor: {e}"),
             Self::Table(e) => write!(f, "{e}"),
             Self::StrutCount => write!(f, "the strut monitor and the reconfiguration table disagree on the strut count"),
+            Self::Sensors(e) => write!(f, "attitude sensor monitor: {e}"),
         }
     }
 }
@@ -104,6 +111,8 @@ pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     fdi: StrutFdi<T>,
     table: ReconfigTable<T>,
     dither: bool,
+    /// The attitude sensors' monitor and frame repair.
+    sensors: GyroFdi<T>,
     log: EventLog<T, LOG>,
     lengths: [Option<T>; MAX_STRUTS],
     /// Strut actuator forces commanded last tick (acting at this frame's samples), N.
@@ -143,6 +152,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         let base = BaselineController::new(&params.base).map_err(FaultAwareError::Params)?;
         params.fdi.validate().map_err(FaultAwareError::Fdi)?;
         params.table.validate().map_err(FaultAwareError::Table)?;
+        params.gyro.validate().map_err(FaultAwareError::Sensors)?;
         if params.table.n_struts != params.fdi.n_struts {
             return Err(FaultAwareError::StrutCount);
         }
@@ -153,6 +163,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             fdi: StrutFdi::new_validated(&params.fdi),
             table: params.table,
             dither: params.dither,
+            sensors: GyroFdi::new(&params.gyro, &params.base),
             log: EventLog::new(),
             lengths: [None; MAX_STRUTS],
             applied_n: [T::zero(); MAX_STRUTS],
@@ -171,6 +182,11 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// The strut monitor (its decisions, reports and counters).
     pub fn fdi(&self) -> &StrutFdi<T> {
         &self.fdi
+    }
+
+    /// The attitude sensors' monitor (what it isolated, its counters).
+    pub fn sensor_monitor(&self) -> &GyroFdi<T> {
+        &self.sensors
     }
 
     /// The event log (drain it into telemetry with [`EventLog::drain`]).
@@ -235,6 +251,10 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
 
     /// One base tick. Returns the command (finite for any frame).
     pub fn step(&mut self, frame: &SensorFrame<T>) -> ActuatorCommand<T> {
+        // The attitude sensors' monitor first: everything below sees the repaired frame
+        // (an isolated gyro replaced by the other, an isolated star tracker not fresh).
+        let repaired = self.sensors.step(frame, &mut self.log);
+        let frame = &repaired;
         self.fdi.step(frame, &self.applied_n, &mut self.log);
         let decisions = self.fdi.decisions();
         self.reconfigure(frame.tick, &decisions);
@@ -276,6 +296,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             }
         }
         self.applied_n = cmd.strut_force_cmd_n;
+        self.sensors.note_torque(&cmd.torque_cmd_up_nm);
         cmd
     }
 }

@@ -22,6 +22,7 @@ use vip_model::{StrutModel, VipConfig};
 use crate::analysis::mechanism::mechanism;
 use crate::fsw::fdi_params::fdi_params;
 use crate::fsw::fsw_params::fsw_params;
+use crate::fsw::gyro_fdi_params::gyro_fdi_params;
 
 /// Bandwidth of the mechanism hold, Hz.
 pub const MECHANISM_HOLD_HZ: f64 = 0.5;
@@ -79,5 +80,6 @@ pub fn fault_aware_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude
         fdi: fdi_params(cfg, dither_amplitude_n),
         table: reconfig_table(cfg)?,
         dither: dither_amplitude_n > 0.0,
+        gyro: gyro_fdi_params(cfg),
     })
 }

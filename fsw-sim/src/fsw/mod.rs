@@ -5,4 +5,5 @@ pub mod controllers;
 pub mod fault_params;
 pub mod fdi_params;
 pub mod fsw_params;
+pub mod gyro_fdi_params;
 pub mod param_table;

@@ -21,7 +21,7 @@ use std::fmt::Write as _;
 use anyhow::{Context, bail};
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
-use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};
+use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};
 
 use crate::fsw::fault_params::fault_aware_params;
 use crate::input::config::parse_config;
@@ -62,7 +62,9 @@ pub fn param_table(src: &TableSource<'_>) -> anyhow::Result<String> {
     header(&mut out, src);
     out.push_str("use nalgebra::{Matrix3, Vector3};\n");
     out.push_str("use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};\n");
-    out.push_str("use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};\n\n");
+    out.push_str(
+        "use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};\n\n",
+    );
     out.push_str("/// The fault-aware controller's parameters (see the module header for their source).\n");
     out.push_str("pub fn params() -> FaultAwareParams<f32> {\n");
     body.write(&mut out, INDENT, "", "");
@@ -181,10 +183,48 @@ fn array<T>(items: &[T], each: impl Fn(&T) -> anyhow::Result<Expr>) -> anyhow::R
 }
 
 fn fault_aware(p: &FaultAwareParams<f32>) -> anyhow::Result<Expr> {
-    let FaultAwareParams { base, fdi, table, dither } = p;
+    let FaultAwareParams { base, fdi, table, dither, gyro } = p;
     Ok(Expr::Struct(
         "FaultAwareParams",
-        vec![("base", fsw(base)?), ("fdi", fdi_params(fdi)?), ("table", reconfig(table)?), ("dither", lit(dither))],
+        vec![
+            ("base", fsw(base)?),
+            ("fdi", fdi_params(fdi)?),
+            ("table", reconfig(table)?),
+            ("dither", lit(dither)),
+            ("gyro", gyro_fdi(gyro)?),
+        ],
+    ))
+}
+
+fn gyro_fdi(p: &GyroFdiParams<f32>) -> anyhow::Result<Expr> {
+    let GyroFdiParams {
+        enabled,
+        flatline_samples,
+        star_repeat_samples,
+        window_ticks,
+        confirm_windows,
+        disagree_rad_s,
+        rate_fraction,
+        tilt_rad_per_nm,
+        arbitration_sigmas,
+        arbitration_min_samples,
+        arbitration_max_samples,
+    } = p;
+    Ok(Expr::Struct(
+        "GyroFdiParams",
+        vec![
+            ("enabled", lit(enabled)),
+            ("flatline_samples", lit(flatline_samples)),
+            ("star_repeat_samples", lit(star_repeat_samples)),
+            ("window_ticks", lit(window_ticks)),
+            ("confirm_windows", lit(confirm_windows)),
+            ("disagree_rad_s", f(*disagree_rad_s)?),
+            ("rate_fraction", f(*rate_fraction)?),
+            ("tilt_rad_per_nm", f(*tilt_rad_per_nm)?),
+            ("arbitration_sigmas", f(*arbitration_sigmas)?),
+            ("arbitration_min_samples", lit(arbitration_min_samples)),
+            ("arbitration_max_samples", lit(arbitration_max_samples)),
+        ],
     ))
 }
 
