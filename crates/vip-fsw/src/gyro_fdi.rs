@@ -43,14 +43,21 @@
 //!
 //! and the bus gyro is isolated once `x > 1/2 + k s_x`, the up gyro once
 //! `x < 1/2 - k s_x` (`k` the arbitration sigmas; a wrong choice needs a `k`-sigma
-//! error). A large fault is decided within a second, a small one over longer spans; no
+//! error), provided the disagreement over the span still exceeds `e_0` on an axis (a
+//! passing one, the platform's tilt in a manoeuvre, would leave `x` near 0). A large fault is decided within a second, a small one over longer spans; no
 //! decision within the longest span drops the arbitration (counted) and the comparison
 //! starts again. The finding: `Noisy` if the disagreement changed sign between its
 //! first window and the arbitration, `Drift` if it grew by half, `Bias` otherwise.
 //!
-//! **Reaction (frame repair).** An isolated bus gyro is replaced by the up gyro (the
-//! frames are parallel at the reference pose; the platform's tilt, micro-radians,
-//! rotates the rate by that much: 1e-6 of it, below the gyros' scale-factor error), an
+//! **Reaction (frame repair).** An isolated bus gyro is replaced by the up gyro less the
+//! platform's rate relative to the bus, `w_rel = sum_i g_i dl_i / dt` from the strut
+//! length increments (`g_i` the rotational rows of the strut Jacobian's pseudo-inverse
+//! at the reference pose). Without it the law's rate feedback acts on the platform's
+//! rocking mode (2.4 kg m^2 on the struts, a few Hz) and excites it: measured, the loop
+//! went unstable. The frames are parallel at the reference pose; the platform's tilt,
+//! micro-radians, rotates the rate by that much: 1e-6 of it, below the gyros' scale-
+//! factor error. The length noise enters the rate as `|g| sigma_l sqrt 2 / dt` a sample
+//! but the attitude only as `|g| sigma_l` (the increments telescope). An
 //! isolated up gyro by the bus gyro, an isolated star tracker is marked not fresh (the
 //! estimator propagates on the gyro alone). Each isolation is latched and logged once
 //! (`SensorIsolated`). What the estimator handles itself is left to it: dropouts
@@ -58,6 +65,7 @@
 
 use nalgebra::{Matrix3, RealField, UnitQuaternion, Vector3};
 
+use crate::consts::MAX_STRUTS;
 use crate::estimator::{rotation_exp, star_quaternion};
 use crate::events::{Event, EventCode, EventLog, Severity};
 use crate::frame::SensorFrame;
@@ -90,6 +98,11 @@ pub struct GyroFdiParams<T> {
     pub arbitration_min_samples: u32,
     /// Arbitration: most star samples before it is dropped.
     pub arbitration_max_samples: u32,
+    /// Rotation of the up platform relative to the bus per unit length change of each
+    /// strut (the rotational rows of the strut Jacobian's pseudo-inverse at the
+    /// reference pose), rad/m, bus frame: the relative rate taken out of the up gyro's
+    /// sample when it stands in for the bus gyro.
+    pub rotation_per_length: [Vector3<T>; MAX_STRUTS],
 }
 
 impl<T: RealField + Copy> Default for GyroFdiParams<T> {
@@ -107,6 +120,7 @@ impl<T: RealField + Copy> Default for GyroFdiParams<T> {
             arbitration_sigmas: nalgebra::convert(5.0),
             arbitration_min_samples: 10,
             arbitration_max_samples: 600,
+            rotation_per_length: [Vector3::zeros(); MAX_STRUTS],
         }
     }
 }
@@ -118,6 +132,8 @@ pub enum GyroFdiParamError {
     BadThreshold(&'static str),
     /// A count is out of its range (named).
     BadCount(&'static str),
+    /// A signed parameter is not finite (named).
+    BadFinite(&'static str),
 }
 
 impl core::fmt::Display for GyroFdiParamError {
@@ -125,6 +141,7 @@ impl core::fmt::Display for GyroFdiParamError {
         match self {
             Self::BadThreshold(n) => write!(f, "{n}: must be finite and not negative"),
             Self::BadCount(n) => write!(f, "{n}: out of range"),
+            Self::BadFinite(n) => write!(f, "{n}: must be finite"),
         }
     }
 }
@@ -143,6 +160,10 @@ impl<T: RealField + Copy> GyroFdiParams<T> {
             if !x.is_finite() || x < T::zero() {
                 return Err(GyroFdiParamError::BadThreshold(name));
             }
+        }
+        // Signed (a direction per strut): only finiteness is required.
+        if !self.rotation_per_length.iter().all(|g| g.iter().all(|x| x.is_finite())) {
+            return Err(GyroFdiParamError::BadFinite("rotation_per_length"));
         }
         if self.window_ticks == 0 {
             return Err(GyroFdiParamError::BadCount("window_ticks"));
@@ -258,6 +279,10 @@ pub struct GyroFdi<T> {
     /// Last held gyro readings (used between fresh samples).
     last_bus: Vector3<T>,
     last_torque: Vector3<T>,
+    /// The last strut lengths and their tick, and the relative rate of the platform
+    /// they give (bus frame, rad/s; zero until two samples).
+    lengths: Option<(u64, [T; MAX_STRUTS])>,
+    relative_rate: Vector3<T>,
     telemetry: GyroFdiTelemetry<T>,
 }
 
@@ -292,6 +317,8 @@ impl<T: RealField + Copy> GyroFdi<T> {
             arbitration: None,
             last_bus: Vector3::zeros(),
             last_torque: Vector3::zeros(),
+            lengths: None,
+            relative_rate: Vector3::zeros(),
             telemetry: GyroFdiTelemetry::default(),
         }
     }
@@ -337,8 +364,34 @@ impl<T: RealField + Copy> GyroFdi<T> {
     pub fn step<const LOG: usize>(&mut self, frame: &SensorFrame<T>, log: &mut EventLog<T, LOG>) -> SensorFrame<T> {
         if self.p.enabled {
             self.monitor(frame, log);
+            self.relative(frame);
         }
         self.repair(frame)
+    }
+
+    /// The platform's rate relative to the bus from the strut length increments since
+    /// the last strut sample: `w_rel = sum_i g_i (l_i - l_i,prev) / (n dt)`. A sample
+    /// with a non-finite length restarts it (zero until the next pair).
+    fn relative(&mut self, frame: &SensorFrame<T>) {
+        if !frame.struts_fresh {
+            return;
+        }
+        let n = usize::from(frame.n_struts).min(MAX_STRUTS);
+        let l = frame.strut_length_m;
+        if !l.iter().take(n).all(|x| x.is_finite()) {
+            self.lengths = None;
+            self.relative_rate = Vector3::zeros();
+            return;
+        }
+        if let Some((t0, l0)) = self.lengths {
+            let span = self.dt * nalgebra::convert::<f64, T>(frame.tick.saturating_sub(t0) as f64);
+            let mut w = Vector3::zeros();
+            for ((g, a), b) in self.p.rotation_per_length.iter().zip(l.iter()).zip(l0.iter()).take(n) {
+                w += *g * (*a - *b);
+            }
+            self.relative_rate = if span > T::zero() { w / span } else { Vector3::zeros() };
+        }
+        self.lengths = Some((frame.tick, l));
     }
 
     fn monitor<const LOG: usize>(&mut self, frame: &SensorFrame<T>, log: &mut EventLog<T, LOG>) {
@@ -471,8 +524,12 @@ impl<T: RealField + Copy> GyroFdi<T> {
         let den = n * a.stt - a.st * a.st;
         let d = a.diff / nalgebra::convert::<f64, T>(f64::from(a.diff_n));
         let info = d.dot(&(self.star_info * d));
+        // The disagreement must hold over the span too: a passing one (the platform's
+        // tilt in a manoeuvre) would otherwise be blamed on the up gyro, which then
+        // disagrees with a star tracker that agrees with the bus gyro.
+        let holds = d.iter().any(|x| x.abs() > self.p.disagree_rad_s);
         let mut decided = None;
-        if den > T::zero() && info > T::zero() {
+        if den > T::zero() && info > T::zero() && holds {
             let slope = (a.str_ * n - a.sr * a.st) / den;
             let x = -slope.dot(&(self.star_info * d)) / info;
             let sx = (n / den / info).sqrt();
@@ -515,7 +572,10 @@ impl<T: RealField + Copy> GyroFdi<T> {
         let up_out = self.isolated(SensorRef::UpGyro).is_some();
         match (bus_out, up_out) {
             (true, false) => {
-                f.omega_bus_rad_s = frame.omega_up_rad_s;
+                // The platform rocks on its struts (a few Hz, milliradians when
+                // excited): its rate relative to the bus comes out, or the law's rate
+                // feedback would act on the light platform's mode instead of the bus.
+                f.omega_bus_rad_s = (Vector3::from(frame.omega_up_rad_s) - self.relative_rate).into();
                 f.bus_gyro_fresh = frame.up_gyro_fresh;
             }
             (false, true) => {
@@ -554,6 +614,7 @@ mod tests {
             arbitration_sigmas: c(5.0),
             arbitration_min_samples: 10,
             arbitration_max_samples: 600,
+            rotation_per_length: [Vector3::zeros(); MAX_STRUTS],
         }
     }
 
@@ -758,6 +819,11 @@ mod tests {
         let mut p = params::<f64>();
         p.disagree_rad_s = f64::NAN;
         assert_eq!(p.validate(), Err(GyroFdiParamError::BadThreshold("disagree_rad_s")));
+        let mut q = params::<f64>();
+        q.rotation_per_length[2] = Vector3::new(-3.0, 0.5, -1.0);
+        assert!(q.validate().is_ok(), "signed per-strut directions are valid");
+        q.rotation_per_length[2].y = f64::INFINITY;
+        assert_eq!(q.validate(), Err(GyroFdiParamError::BadFinite("rotation_per_length")));
         let (m, _, _) = {
             let base = reference_params::<f64>();
             let mut m = GyroFdi::new(&p, &base);

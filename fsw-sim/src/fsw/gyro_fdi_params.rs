@@ -19,8 +19,9 @@
 //! relative to the bus ([`VIBRATION_AMPLITUDE_RAD`]); `j_i` the strut Jacobian's rows
 //! ([`VipConfig::reference_jacobian`]), `C_rr` the rotational block of the compliance.
 
-use nalgebra::{Matrix6, RealField, Vector6};
+use nalgebra::{DMatrix, Matrix6, RealField, Vector3, Vector6};
 use vip_fsw::GyroFdiParams;
+use vip_fsw::consts::MAX_STRUTS;
 use vip_model::VipConfig;
 
 /// Comparison window, s (a multiple of 20 ms: the 100 Hz and 250 Hz lines average out).
@@ -86,6 +87,18 @@ pub fn tilt_compliance(cfg: &VipConfig) -> f64 {
     }
 }
 
+/// Rotation of the up platform relative to the bus per unit length change of each strut,
+/// rad/m (bus frame): the rotational rows of the pseudo-inverse `(J^T J)^-1 J^T` of the
+/// strut Jacobian at the reference pose (`J` maps the platform's twist `[v; w]` to the
+/// length rates), column by column. Zero if `J^T J` is singular.
+pub fn rotation_per_length(cfg: &VipConfig) -> Vec<[f64; 3]> {
+    let rows = cfg.reference_jacobian();
+    let j = DMatrix::from_fn(rows.len(), 6, |r, c| rows[r][c]);
+    let Some(jtj_inv) = (j.transpose() * &j).try_inverse() else { return vec![[0.0; 3]; rows.len()] };
+    let pinv = jtj_inv * j.transpose();
+    (0..rows.len()).map(|i| [pinv[(3, i)], pinv[(4, i)], pinv[(5, i)]]).collect()
+}
+
 /// The monitor's parameters for `cfg` in the float type `T`.
 pub fn gyro_fdi_params<T: RealField + Copy>(cfg: &VipConfig) -> GyroFdiParams<T> {
     let c = |x: f64| nalgebra::convert::<f64, T>(x);
@@ -101,6 +114,10 @@ pub fn gyro_fdi_params<T: RealField + Copy>(cfg: &VipConfig) -> GyroFdiParams<T>
         + 2.0 * VIBRATION_AMPLITUDE_RAD / t_w;
     let es = UNIT_SIGMAS * (2.0 * ((g.scale_factor_ppm * 1e-6).powi(2) + 2.0 * g.misalignment_rad.powi(2))).sqrt();
     let star_on = s.star_tracker_noise_arcsec > 0.0;
+    let mut rot = [Vector3::<T>::zeros(); MAX_STRUTS];
+    for (slot, col) in rot.iter_mut().zip(rotation_per_length(cfg)) {
+        *slot = Vector3::new(c(col[0]), c(col[1]), c(col[2]));
+    }
     GyroFdiParams {
         enabled: true,
         flatline_samples: flatline_samples(n * s.gyro_rate_hz.sqrt(), s.gyro_rate_hz, g.quantisation_rad),
@@ -113,6 +130,7 @@ pub fn gyro_fdi_params<T: RealField + Copy>(cfg: &VipConfig) -> GyroFdiParams<T>
         arbitration_sigmas: c(ARBITRATION_SIGMAS),
         arbitration_min_samples: ARBITRATION_MIN_SAMPLES,
         arbitration_max_samples: (ARBITRATION_MAX_S * s.star_tracker_rate_hz).round().max(f64::from(ARBITRATION_MIN_SAMPLES)) as u32,
+        rotation_per_length: rot,
     }
 }
 

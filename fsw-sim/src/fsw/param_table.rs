@@ -209,6 +209,7 @@ fn gyro_fdi(p: &GyroFdiParams<f32>) -> anyhow::Result<Expr> {
         arbitration_sigmas,
         arbitration_min_samples,
         arbitration_max_samples,
+        rotation_per_length,
     } = p;
     Ok(Expr::Struct(
         "GyroFdiParams",
@@ -224,6 +225,7 @@ fn gyro_fdi(p: &GyroFdiParams<f32>) -> anyhow::Result<Expr> {
             ("arbitration_sigmas", f(*arbitration_sigmas)?),
             ("arbitration_min_samples", lit(arbitration_min_samples)),
             ("arbitration_max_samples", lit(arbitration_max_samples)),
+            ("rotation_per_length", array(rotation_per_length, v3)?),
         ],
     ))
 }
