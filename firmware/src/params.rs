@@ -12,7 +12,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
-use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, ReconfigTable};
+use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};
 
 /// The fault-aware controller's parameters (see the module header for their source).
 pub fn params() -> FaultAwareParams<f32> {
@@ -255,5 +255,28 @@ pub fn params() -> FaultAwareParams<f32> {
             hold_torque_limit_nm: 1.0,
         },
         dither: true,
+        gyro: GyroFdiParams {
+            enabled: true,
+            flatline_samples: 4,
+            star_repeat_samples: 3,
+            window_ticks: 1000,
+            confirm_windows: 2,
+            disagree_rad_s: 1.08728445e-5,
+            rate_fraction: 0.0007348469,
+            tilt_rad_per_nm: 0.00080045214,
+            arbitration_sigmas: 5.0,
+            arbitration_min_samples: 10,
+            arbitration_max_samples: 600,
+            rotation_per_length: [
+                Vector3::new(2.361218, -0.47613767, 2.293368),
+                Vector3::new(1.592963, -1.8068103, -2.293365),
+                Vector3::new(-0.7682651, 2.2829478, 2.2933655),
+                Vector3::new(0.7682651, 2.2829478, -2.2933655),
+                Vector3::new(-1.592963, -1.8068103, 2.293365),
+                Vector3::new(-2.361218, -0.47613767, -2.293368),
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(0.0, 0.0, 0.0),
+            ],
+        },
     }
 }
