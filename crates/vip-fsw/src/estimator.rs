@@ -672,6 +672,55 @@ mod tests {
         assert!(angle < 0.02 * bias.norm() * tau, "attitude offset {angle:e} rad");
     }
 
+    /// A constant gyro bias under star-tracker noise (5 arcsec across, 30 arcsec about
+    /// the z boresight, seeded): after 1000 s (nine bias time constants: the initial
+    /// error is down to 1e-4 of the bias) each axis of the bias estimate is within 5
+    /// sigma of the bias, sigma the steady spread the noise leaves through the filter.
+    /// Reference: that spread from the scalar recursion per star sample (the module
+    /// docs' update with `x` the estimate's error, `e` the bias estimate's, `n` the
+    /// sample's noise: `theta = n - x`, `e <- e + g theta`, `x <- x + k theta`, then
+    /// `x <- x + e T_star`), its 2x2 covariance iterated to the fixed point.
+    #[test]
+    fn estimates_gyro_bias_under_star_noise() {
+        let p = reference_params::<f64>();
+        let mut est = AttitudeEstimator::new(&p);
+        let (k, g, t) = (est.gain(), est.bias_gain, 0.1);
+        // Steady variance of `e` per unit noise variance.
+        let (mut cxx, mut cxe, mut cee) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..100_000 {
+            // Correction: x' = (1 - k) x + k n, e' = e - g x + g n.
+            let (xx, xe, ee) =
+                ((1.0 - k) * (1.0 - k) * cxx + k * k, (1.0 - k) * (cxe - g * cxx) + k * g, cee - 2.0 * g * cxe + g * g * cxx + g * g);
+            // Propagation: x'' = x' + e' T.
+            (cxx, cxe, cee) = (xx + 2.0 * t * xe + t * t * ee, xe + t * ee, ee);
+        }
+        let spread = cee.sqrt();
+        let (n_c, n_a) = (5.0 * ARCSEC, 30.0 * ARCSEC);
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut gauss = || {
+            (0..12)
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    (seed >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .sum::<f64>()
+                - 6.0
+        };
+        let bias = Vector3::new(2e-6, -1e-6, 5e-7);
+        est.update(&frame(0, Some(UnitQuaternion::identity()), bias), 0);
+        for tick in 1..=1_000_000u64 {
+            let q = (tick % 100 == 0).then(|| UnitQuaternion::from_scaled_axis(Vector3::new(gauss() * n_c, gauss() * n_c, gauss() * n_a)));
+            est.update(&frame(tick, q, bias), 1);
+        }
+        let err = est.gyro_bias_rad_s() - bias;
+        let allowed = Vector3::new(n_c, n_c, n_a) * (5.0 * spread) + bias.abs() * 1e-4;
+        std::println!("bias estimate error {err:?} rad/s, allowed {allowed:?} (spread {spread:e} per rad of noise)");
+        assert!(err.iter().zip(allowed.iter()).all(|(e, a)| e.abs() < *a), "error {err:?} vs {allowed:?}");
+        assert_eq!(est.telemetry().star_gated, 0);
+    }
+
     #[test]
     fn corrects_with_time_constant_f64() {
         corrects_with_time_constant::<f64>(1e-9);
