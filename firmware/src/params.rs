@@ -120,6 +120,8 @@ pub fn params() -> FaultAwareParams<f32> {
             length_noise_m: 1.0004166e-7,
             force_noise_n: 0.010634065,
             scale_error: 0.003354102,
+            stiffness_tolerance: 0.1,
+            damping_tolerance: 0.1,
             residual_window_ticks: 12,
             isolation_window_ticks: 6,
             debounce_ticks: 3,

@@ -92,9 +92,18 @@ pub fn scale_error_bound(cfg: &VipConfig) -> f64 {
     3.0 * 1e-6 * m.force_scale_factor_ppm.hypot(m.length_scale_factor_ppm)
 }
 
+/// The relative tolerance of every strut's stiffness and damping the FDI's thresholds
+/// allow for (`FdiParams::stiffness_tolerance`, `damping_tolerance`): 10 %, two sigmas
+/// of the shipped campaigns' stiffness dispersion (5 %) and one of their damping's (10 %).
+/// It is a variance, not a hard bound: a law off by `e` times the tolerance makes a
+/// residual sample's energy term at most about `e^2`, so the energy threshold
+/// (`E_thr / W = 17`) holds to some 4 tolerances when the law's error dominates.
+pub const STRUT_MODEL_TOLERANCE: f64 = 0.1;
+
 /// The FDI parameters for `cfg` in the float type `T`: per-strut law from the
 /// configuration, noise from the strut sensors' error models ([`strut_sensor_sigmas`]),
-/// the scale-factor bound ([`scale_error_bound`]), the strut sensor rate as the sample
+/// the scale-factor bound ([`scale_error_bound`]), the model tolerance
+/// ([`STRUT_MODEL_TOLERANCE`]), the strut sensor rate as the sample
 /// rate, suggested windows and derived thresholds ([`FdiParams::suggested`]), and a dither of `dither_amplitude_n` (0: none) at the
 /// suggested period.
 pub fn fdi_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64) -> FdiParams<T> {
@@ -113,6 +122,8 @@ pub fn fdi_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64)
     let (sigma_l, sigma_f) = strut_sensor_sigmas(cfg);
     let mut p = FdiParams::suggested(n, struts, c(cfg.sensors.strut_sensor_rate_hz), c(sigma_l), c(sigma_f));
     p.scale_error = c(scale_error_bound(cfg));
+    p.stiffness_tolerance = c(STRUT_MODEL_TOLERANCE);
+    p.damping_tolerance = c(STRUT_MODEL_TOLERANCE);
     p.dither = DitherParams { amplitude_n: c(dither_amplitude_n), period_ticks: SUGGESTED_DITHER_PERIOD_TICKS };
     // The preload goes with the dither: both are the monitor's excitation.
     let axes: Vec<Vector3<f64>> = cfg.struts.iter().map(|s| (cfg.up.position_bus_m + s.p_up_m - s.q_bus_m).normalize()).collect();

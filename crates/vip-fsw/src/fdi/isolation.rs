@@ -44,8 +44,15 @@ pub(crate) struct Isolation<T> {
     pub(crate) ref_dl: T,
     pub(crate) sum_x: T,
     pub(crate) sum_x2: T,
-    /// `sum (r - u)^2`, N^2.
+    /// `sum (r - u)^2 / sigma_j^2` (each sample's own variance).
     sum_a2: T,
+    /// Weighted residual sums about `ref_r`: `sum 1/v_j`, `sum x/v_j`, `sum x^2/v_j`
+    /// (`x = r - ref_r`, `v_j` the sensors' and the fit's variance of sample `j`), and
+    /// `sum v_j` (their mean).
+    sum_w: T,
+    sum_wr: T,
+    sum_wr2: T,
+    sum_var: T,
     /// Residual and actuator sums, relative to the first sample's (keeps f32 digits).
     ref_r: T,
     ref_u: T,
@@ -69,6 +76,10 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_x: z,
             sum_x2: z,
             sum_a2: z,
+            sum_w: z,
+            sum_wr: z,
+            sum_wr2: z,
+            sum_var: z,
             ref_r: z,
             ref_u: z,
             sum_r: z,
@@ -81,8 +92,10 @@ impl<T: RealField + Copy> Isolation<T> {
         }
     }
 
-    /// One fresh sample: the newest length `dl` (`l - l0`, m) and the newest residual sample.
-    pub(crate) fn add(&mut self, dl: T, res: &ResidualSample<T>) {
+    /// One new residual sample, with the length `l - l0` of its centre sample (a lost
+    /// sample has no residual and is left out, not taken as zero).
+    pub(crate) fn add(&mut self, res: &ResidualSample<T>) {
+        let dl = res.dl;
         if self.n == 0 {
             self.ref_dl = dl;
             self.ref_r = res.r;
@@ -93,8 +106,14 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x += x;
         self.sum_x2 += x * x;
         let a = res.r - res.u;
-        self.sum_a2 += a * a;
+        self.sum_a2 += a * a * res.we;
         let (r, u) = (res.r - self.ref_r, res.u - self.ref_u);
+        if res.w > T::zero() {
+            self.sum_w += res.w;
+            self.sum_wr += r * res.w;
+            self.sum_wr2 += r * r * res.w;
+            self.sum_var += T::one() / res.w;
+        }
         self.sum_r += r;
         self.sum_r2 += r * r;
         self.sum_u += u;
@@ -111,26 +130,39 @@ impl<T: RealField + Copy> Isolation<T> {
         (self.sum_x2 - self.sum_x * self.sum_x / n).max(T::zero())
     }
 
+    /// `sum (r - r_w)^2 / v_j` about the weighted mean `r_w`.
     fn residual_scatter(&self) -> T {
-        let n = from_usize::<T>(self.n.max(1));
-        (self.sum_r2 - self.sum_r * self.sum_r / n).max(T::zero())
+        if self.sum_w <= T::zero() {
+            return T::zero();
+        }
+        (self.sum_wr2 - self.sum_wr * self.sum_wr / self.sum_w).max(T::zero())
+    }
+
+    /// The samples' mean noise variance `v_j`, N^2.
+    fn mean_variance(&self) -> T {
+        self.sum_var / from_usize::<T>(self.n.max(1))
     }
 
     /// The centred regression coefficient of the residual on the actuator force, and
     /// whether the force varied enough to tell (`sum (u - u_bar)^2 > 0`).
-    fn dither_coefficient(&self, sigma_r: T) -> Option<T> {
+    fn dither_coefficient(&self) -> Option<T> {
+        let var_r = self.mean_variance();
         let n = from_usize::<T>(self.n.max(1));
         let suu = self.sum_u2 - self.sum_u * self.sum_u / n;
         let sru = self.sum_ru - self.sum_r * self.sum_u / n;
         // The force must vary by more than the residual noise over the window.
-        (suu > sigma_r * sigma_r).then(|| sru / suu)
+        (suu > var_r).then(|| sru / suu)
     }
 }
 
-/// The slow regression `r = a + b t + g s` over `N` samples (module docs).
+/// The slow regression `r = a + b t + g s` over the residuals of `N` ticks (module docs).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slow<T> {
     n: u32,
+    /// Centre tick of the first residual and of the newest (the window spans ticks: a
+    /// lost sample is left out, the time regressor keeps its tick).
+    first_tick: Option<u64>,
+    last_tick: u64,
     /// `X^T X` (upper triangle: 11 12 13 22 23 33), `X^T r`, `r^T r`.
     xtx: [T; 6],
     xtr: [T; 3],
@@ -143,12 +175,17 @@ pub(crate) struct Slow<T> {
 impl<T: RealField + Copy> Slow<T> {
     pub(crate) fn new() -> Self {
         let z = T::zero();
-        Self { n: 0, xtx: [z; 6], xtr: [z; 3], rtr: z, sum_r: z, balance: z }
+        Self { n: 0, first_tick: None, last_tick: 0, xtx: [z; 6], xtr: [z; 3], rtr: z, sum_r: z, balance: z }
     }
 
-    /// Sample `j` of `n_total` with its residual and this tick's projected balance.
-    pub(crate) fn add(&mut self, res: &ResidualSample<T>, n_total: u32, balance_n: T) {
-        let t = c::<T>(f64::from(self.n)) / c::<T>(f64::from(n_total.max(1))) - c(0.5);
+    /// A residual of the window of `n_total` ticks, with its centre sample's projected
+    /// balance; `t = (tick - first) / N - 1/2`.
+    pub(crate) fn add(&mut self, res: &ResidualSample<T>, n_total: u32) {
+        let first = *self.first_tick.get_or_insert(res.tick);
+        self.last_tick = res.tick;
+        // The span is below N (the window closes at N ticks), exact in f32.
+        let j = res.tick.saturating_sub(first) as f64;
+        let t = c::<T>(j) / c::<T>(f64::from(n_total.max(1))) - c(0.5);
         let x = [T::one(), t, res.pre];
         let mut k = 0;
         for i in 0..3 {
@@ -164,12 +201,17 @@ impl<T: RealField + Copy> Slow<T> {
         }
         self.rtr += res.r * res.r;
         self.sum_r += res.r;
-        self.balance += balance_n;
+        self.balance += res.bal;
         self.n = self.n.saturating_add(1);
     }
 
     pub(crate) fn count(&self) -> u32 {
         self.n
+    }
+
+    /// Ticks spanned so far, first to newest residual inclusive.
+    pub(crate) fn span(&self) -> u64 {
+        self.first_tick.map_or(0, |f| self.last_tick.saturating_sub(f).saturating_add(1))
     }
 
     /// Coefficients `[a, b, g]` and their t statistics, or `None` if the regressors do
@@ -209,7 +251,7 @@ pub(crate) enum Outcome<T> {
 /// The decision once `K` samples are in (module docs). `flat` tells whether the load
 /// cell or the encoder repeated one value over the whole window (a flat sensor waits
 /// for the flatline test).
-pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigma_r: T, sigma_l: T, strut: u8, flat: bool) -> Outcome<T> {
+pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigma_l: T, strut: u8, flat: bool) -> Outcome<T> {
     let iso = &m.iso;
     if iso.n < p.isolation_window_ticks {
         return Outcome::Pending;
@@ -219,20 +261,20 @@ pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigm
     }
     let ip = &p.isolation;
     let force_stat = iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
-    let passive_stat = iso.sum_a2 / (sigma_r * sigma_r);
+    let passive_stat = iso.sum_a2;
     if force_stat < p.zero_force_threshold {
         return Outcome::Strut(FaultKind::Fractured, T::zero());
     }
     if passive_stat < ip.passive_law_threshold {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
-    let carries_actuator = iso.dither_coefficient(sigma_r).is_some_and(|a| (a - T::one()).abs() < ip.dither_coefficient_band);
+    let carries_actuator = iso.dither_coefficient().is_some_and(|a| (a - T::one()).abs() < ip.dither_coefficient_band);
     let length_stat = iso.length_scatter() / (sigma_l * sigma_l);
     if carries_actuator {
         return if length_stat < p.frozen_length_threshold { Outcome::Strut(FaultKind::Stuck, T::zero()) } else { Outcome::Inconclusive };
     }
     // The residual does not carry the actuator's force: a sensor or a passive law.
-    let offset_stat = iso.residual_scatter() / (sigma_r * sigma_r);
+    let offset_stat = iso.residual_scatter();
     if offset_stat < ip.offset_threshold {
         return Outcome::StartSlow;
     }
@@ -251,7 +293,7 @@ pub(crate) fn decide<T: RealField + Copy>(m: &Monitor<T>, p: &FdiParams<T>, sigm
 
 /// The slow regression's decision (module docs), once its window is full.
 pub(crate) fn decide_slow<T: RealField + Copy>(s: &Slow<T>, p: &FdiParams<T>, strut: u8) -> Outcome<T> {
-    if s.count() < p.isolation.slow_window_ticks {
+    if s.span() < u64::from(p.isolation.slow_window_ticks) {
         return Outcome::Pending;
     }
     let thr = p.isolation.slow_threshold;

@@ -179,7 +179,7 @@ pub struct FdiTelemetry {
     pub samples: u64,
     /// Frames whose tick was not after the last one (ignored).
     pub ticks_out_of_order: u64,
-    /// Gaps in the tick sequence (windows restarted).
+    /// Gaps in the tick sequence (each costs its samples, not the windows).
     pub gaps: u64,
     /// Frames with a strut count other than the parameters' (treated as no sample).
     pub frames_rejected: u64,
@@ -187,4 +187,10 @@ pub struct FdiTelemetry {
     pub stale_ticks: u64,
     /// Events the log overwrote while this FDI pushed.
     pub events_overwritten: u64,
+    /// Blind time now: the longest any strut not isolated has gone without a new
+    /// residual, ticks past the fit's lag (0 while every sample arrives; one lost frame
+    /// makes it 1 for a tick).
+    pub blind_ticks: u64,
+    /// The largest [`blind_ticks`](Self::blind_ticks) seen.
+    pub max_blind_ticks: u64,
 }

@@ -98,17 +98,20 @@ mod kinds;
 mod params;
 mod window;
 
+#[cfg(test)]
+mod gap_tests;
+
 use nalgebra::RealField;
 
 pub use kinds::{FaultKind, FdiTelemetry, SensorFaultKind, StrutDecision, StrutReport};
 pub use params::{DitherParams, FdiParamError, FdiParams, IsolationParams, PreloadParams, StrutFdiParams, chi_square_bound};
 
-use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, MAX_STRUTS};
+use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, MAX_STRUTS};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::frame::SensorFrame;
 use crate::sensor_ref::{SensorFinding, SensorRef};
 use isolation::{Isolation, Outcome, Slow, decide, decide_slow, latch};
-use window::{RawSample, ResidualSample, Ring, residual, saturate};
+use window::{HALF_FIT, RAW_LEN, RawSample, ResidualNoise, ResidualSample, Ring, residual, saturate};
 
 pub(crate) fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -121,8 +124,12 @@ pub(crate) fn from_usize<T: RealField + Copy>(n: usize) -> T {
 
 #[derive(Debug, Clone)]
 pub(crate) struct Monitor<T> {
-    pub(crate) raw: Ring<RawSample<T>, FDI_RATE_FIT_LEN>,
+    pub(crate) raw: Ring<RawSample<T>, RAW_LEN>,
     pub(crate) res: Ring<ResidualSample<T>, FDI_MAX_WINDOW>,
+    /// The oldest fit centre not yet considered (`None` after a restart).
+    pub(crate) next_centre: Option<u64>,
+    /// Centre tick of the newest residual (kept across restarts: the blind time).
+    pub(crate) last_residual: Option<u64>,
     pub(crate) exceed: u32,
     pub(crate) iso: Isolation<T>,
     pub(crate) report: StrutReport<T>,
@@ -139,10 +146,11 @@ pub(crate) struct Monitor<T> {
 
 impl<T: RealField + Copy> Monitor<T> {
     fn new() -> Self {
-        let z = T::zero();
         Self {
-            raw: Ring::new(RawSample { dl: z, f: z, u: z, pre: z }),
+            raw: Ring::new(RawSample::zero()),
             res: Ring::new(ResidualSample::zero()),
+            next_centre: None,
+            last_residual: None,
             exceed: 0,
             iso: Isolation::new(),
             report: StrutReport::default(),
@@ -158,6 +166,7 @@ impl<T: RealField + Copy> Monitor<T> {
     fn restart_windows(&mut self) {
         self.raw.clear();
         self.res.clear();
+        self.next_centre = None;
         self.exceed = 0;
         self.iso = Isolation::new();
         self.slow = None;
@@ -185,7 +194,7 @@ impl<T: RealField + Copy> Monitor<T> {
 #[derive(Debug, Clone)]
 pub struct StrutFdi<T> {
     params: FdiParams<T>,
-    sigma_r: [T; MAX_STRUTS],
+    noise: [ResidualNoise<T>; MAX_STRUTS],
     sigma_l: [T; MAX_STRUTS],
     monitors: [Monitor<T>; MAX_STRUTS],
     /// The dither commands of one period, `tick mod P` by row, when `P` is at most
@@ -194,6 +203,8 @@ pub struct StrutFdi<T> {
     last_tick: Option<u64>,
     /// Tick of the last fresh strut sample (or of the first frame).
     last_fresh_tick: Option<u64>,
+    /// Tick of the first frame (the blind time's origin).
+    first_tick: Option<u64>,
     telemetry: FdiTelemetry,
 }
 
@@ -208,7 +219,12 @@ impl<T: RealField + Copy> StrutFdi<T> {
     pub(crate) fn new_validated(params: &FdiParams<T>) -> Self {
         Self {
             params: *params,
-            sigma_r: core::array::from_fn(|i| params.residual_sigma_n(i)),
+            noise: core::array::from_fn(|i| {
+                let sp = params.struts.get(i).copied().unwrap_or_default();
+                let (dk, dc) = (params.stiffness_tolerance, params.damping_tolerance);
+                let sigma_l = params.effective_length_sigma_m(i);
+                ResidualNoise::new(&sp, sigma_l, params.force_noise_n, params.sample_rate_hz, dk, dc, params.scale_error)
+            }),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
             monitors: core::array::from_fn(|_| Monitor::new()),
             dither_table: usize::try_from(params.dither.period_ticks)
@@ -216,6 +232,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
             last_tick: None,
             last_fresh_tick: None,
+            first_tick: None,
             telemetry: FdiTelemetry::default(),
         }
     }
@@ -284,13 +301,31 @@ impl<T: RealField + Copy> StrutFdi<T> {
             }
             Some(last) if frame.tick > last.saturating_add(1) => {
                 t.gaps = t.gaps.saturating_add(1);
-                for m in self.monitors.iter_mut() {
-                    m.restart_windows();
-                }
             }
             _ => {}
         }
         self.last_tick = Some(frame.tick);
+        let first = *self.first_tick.get_or_insert(frame.tick);
+        self.take_frame(frame, applied_force_n, log);
+        self.update_blind_time(frame.tick, first);
+    }
+
+    /// The longest any strut still judged (not isolated) has gone without a new
+    /// residual, ticks, into the telemetry (module docs: blind time).
+    fn update_blind_time(&mut self, tick: u64, first: u64) {
+        let expected = tick.saturating_sub(HALF_FIT);
+        let n = usize::from(self.params.n_struts);
+        let mut blind = 0u64;
+        for m in self.monitors.iter().take(n).filter(|m| !m.latched()) {
+            let last = m.last_residual.unwrap_or(first);
+            blind = blind.max(expected.saturating_sub(last));
+        }
+        let t = &mut self.telemetry;
+        t.blind_ticks = blind;
+        t.max_blind_ticks = t.max_blind_ticks.max(blind);
+    }
+
+    fn take_frame<const N: usize>(&mut self, frame: &SensorFrame<T>, applied_force_n: &[T; MAX_STRUTS], log: &mut EventLog<T, N>) {
         let since = *self.last_fresh_tick.get_or_insert(frame.tick);
         let n = usize::from(self.params.n_struts);
         let counted = frame.n_struts == self.params.n_struts;
@@ -399,7 +434,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
         let id = u8::try_from(i.saturating_add(1)).unwrap_or(NO_STRUT);
         let p = &self.params;
-        let sigma_r = self.sigma_r.get(i).copied().unwrap_or(T::one());
+        let Some(noise) = self.noise.get(i).copied() else { return };
         let sigma_l = self.sigma_l.get(i).copied().unwrap_or(T::one());
         let Some(m) = self.monitors.get_mut(i) else { return };
         let mut events: [Option<Event<T>>; 2] = [None, None];
@@ -419,37 +454,54 @@ impl<T: RealField + Copy> StrutFdi<T> {
             events[1] = Some(Self::sensor_finding(m, sensor, finding, value, tick));
         } else if !m.latched() && !m.sensor_out() {
             let u = saturate(u, sp.actuator_force_limit_n);
-            m.raw.push(RawSample { dl, f, u, pre });
-            let mut newest = None;
-            if m.raw.len() >= FDI_RATE_FIT_LEN {
-                let (mut r, f_c) = residual(&m.raw, &sp, p.sample_rate_hz);
-                let sf = p.scale_error * f_c;
-                r.q = r.r * r.r / (sigma_r * sigma_r + sf * sf);
-                m.report.residual_n = r.r;
-                m.res.push(r);
-                newest = Some(r);
+            m.raw.push(RawSample { tick, dl, f, u, pre, bal: balance_n });
+            // The centres this sample completes: `tick - 2`, and `tick - 3` when the
+            // frame before was lost (at most two fits per sample).
+            let mut newest: [Option<ResidualSample<T>>; 2] = [None, None];
+            if let Some(hi) = tick.checked_sub(HALF_FIT) {
+                let lo = m.next_centre.unwrap_or(hi).max(hi.saturating_sub(1));
+                for (slot, centre) in newest.iter_mut().zip(lo..=hi) {
+                    if let Some(r) = residual(&m.raw, centre, &sp, p.sample_rate_hz, &noise) {
+                        m.report.residual_n = r.r;
+                        m.res.push(r);
+                        m.last_residual = Some(centre);
+                        *slot = Some(r);
+                    }
+                }
+                m.next_centre = Some(hi.saturating_add(1));
             }
+            // The last W residuals, if all lie within the last 2 W ticks; tested only
+            // when a new residual came in (the debounce counts fresh tests).
             let w = p.residual_window_ticks;
-            let exceed = if m.res.len() >= w {
-                let (mut e, mut ru, mut uu, mut top) = (T::zero(), T::zero(), T::zero(), T::zero());
-                for s in m.res.newest(w) {
-                    let x = s.r / sigma_r;
+            let oldest = m.last_residual.unwrap_or(0).saturating_sub(u64::try_from(w.saturating_mul(2)).unwrap_or(u64::MAX));
+            let exceed = if newest.iter().any(Option::is_some) {
+                let (mut e, mut ru, mut uu, mut top, mut held) = (T::zero(), T::zero(), T::zero(), T::zero(), 0usize);
+                for s in m.res.newest(w).filter(|s| s.tick >= oldest) {
+                    held = held.saturating_add(1);
                     e += s.q;
                     top = top.max(s.q);
-                    ru += x * s.u;
-                    uu += s.u * s.u;
+                    ru += s.r * s.u * s.w;
+                    uu += s.u * s.u * s.w;
                 }
                 let norm = uu.sqrt();
-                let z = if norm > c::<T>(0.1) * sigma_r { ru / norm } else { T::zero() };
-                m.report.energy = e;
-                m.report.matched = z;
-                // Without its largest term: one outlier (a spike) does not make a fault,
-                // and a failure's residual, large on every sample, barely notices.
-                e - top > p.energy_threshold || z.abs() > p.matched_threshold
+                let z = if norm > c::<T>(0.1) { ru / norm } else { T::zero() };
+                if held >= w {
+                    m.report.energy = e;
+                    m.report.matched = z;
+                    // Without its largest term: one outlier (a spike) does not make a
+                    // fault, and a failure's residual, large on every sample, barely notices.
+                    Some(e - top > p.energy_threshold || z.abs() > p.matched_threshold)
+                } else {
+                    Some(false)
+                }
             } else {
-                false
+                None
             };
-            m.exceed = if exceed { m.exceed.saturating_add(1) } else { 0 };
+            match exceed {
+                Some(true) => m.exceed = m.exceed.saturating_add(1),
+                Some(false) => m.exceed = 0,
+                None => {}
+            }
             events[1] = match m.report.decision {
                 StrutDecision::Healthy if m.exceed >= p.debounce_ticks => {
                     m.report.decision = StrutDecision::Suspect;
@@ -463,17 +515,20 @@ impl<T: RealField + Copy> StrutFdi<T> {
                     let k = p.isolation_window_ticks;
                     let flat =
                         (ip.flatline_force_ticks > 0 && m.flat_f as usize >= k) || (ip.flatline_length_ticks > 0 && m.flat_l as usize >= k);
-                    let outcome = match (m.slow.as_mut(), newest) {
-                        (Some(slow), Some(res)) => {
-                            slow.add(&res, ip.slow_window_ticks, balance_n);
+                    // Every new residual counts, one or two (after a lost frame); a lost
+                    // one is left out, not taken as zero.
+                    let outcome = match m.slow.as_mut() {
+                        Some(slow) => {
+                            for res in newest.iter().flatten() {
+                                slow.add(res, ip.slow_window_ticks);
+                            }
                             decide_slow(slow, p, id)
                         }
-                        (Some(slow), None) => decide_slow(slow, p, id),
-                        (None, res) => {
-                            if let Some(res) = res {
-                                m.iso.add(dl, &res);
+                        None => {
+                            for res in newest.iter().flatten() {
+                                m.iso.add(res);
                             }
-                            decide(m, p, sigma_r, sigma_l, id, flat)
+                            decide(m, p, sigma_l, id, flat)
                         }
                     };
                     let stat = m.iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
@@ -569,28 +624,6 @@ mod tests {
         let p32 =
             FdiParams::<f32>::suggested(6, [StrutFdiParams { natural_length_m: 0.92, ..Default::default() }; MAX_STRUTS], 1e3, 1e-7, 0.01);
         assert!(p32.effective_length_sigma_m(0) > 1.1e-7);
-    }
-
-    #[test]
-    fn residual_of_an_exact_law_is_zero() {
-        let sp = strut();
-        let mut ring = Ring::<RawSample<f64>, FDI_RATE_FIT_LEN>::new(RawSample { dl: 0.0, f: 0.0, u: 0.0, pre: 0.0 });
-        // A linear stretch: the line fit is exact, so is the residual.
-        for j in 0..7 {
-            let t = j as f64 * 1e-3;
-            let (dl, rate, u) = (1e-5 + 3e-4 * t, 3e-4, 0.2);
-            ring.push(RawSample { dl, f: 1e5 * dl + 200.0 * rate - u, u, pre: 0.0 });
-        }
-        let (r, f_c) = residual(&ring, &sp, 1000.0);
-        assert!(r.r.abs() < 1e-9, "{}", r.r);
-        let centre = 1e-5 + 3e-4 * 4e-3;
-        assert!((f_c - (1e5 * centre + 200.0 * 3e-4 - 0.2)).abs() < 1e-12, "the centre sample's load cell");
-        // A fractured strut (load cell 0) with the same motion: r = -(k dl + c l' - u) at the centre.
-        let mut broken = ring;
-        broken.buf.iter_mut().for_each(|s| s.f = 0.0);
-        let centre_dl = 1e-5 + 3e-4 * 4e-3;
-        let expect = -(1e5 * centre_dl + 200.0 * 3e-4 - 0.2);
-        assert!((residual(&broken, &sp, 1000.0).0.r - expect).abs() < 1e-9);
     }
 
     #[test]
@@ -762,6 +795,12 @@ mod tests {
         let mut p = good;
         p.force_noise_n = 0.0;
         assert_eq!(p.validate(), Err(FdiParamError::NotPositive { name: "force_noise_n" }));
+        let mut p = good;
+        p.stiffness_tolerance = 1.0;
+        assert_eq!(p.validate(), Err(FdiParamError::OutOfRange { name: "stiffness_tolerance" }));
+        let mut p = good;
+        p.damping_tolerance = -0.1;
+        assert_eq!(p.validate(), Err(FdiParamError::Negative { name: "damping_tolerance" }));
         let mut p = good;
         p.dither.period_ticks = 2;
         assert_eq!(p.validate(), Err(FdiParamError::OutOfRange { name: "dither.period_ticks" }));

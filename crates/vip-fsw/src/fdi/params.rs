@@ -131,6 +131,13 @@ pub struct FdiParams<T> {
     /// (0: none): a residual sample whose load cell reads `f` counts with the variance
     /// `sigma_r^2 + (scale_error f)^2` (module docs).
     pub scale_error: T,
+    /// Relative tolerance of the struts' stiffness the thresholds allow for, `dk`, a
+    /// fraction of `stiffness_n_m` in `0..1` (0: the law is exact): a residual sample
+    /// counts with the added variance `(dk k l_bar)^2` (module docs).
+    pub stiffness_tolerance: T,
+    /// Relative tolerance of the struts' damping, `dc`, a fraction of `damping_n_s_m`
+    /// in `0..1`: adds `(dc c l'_hat)^2` to a residual sample's variance.
+    pub damping_tolerance: T,
     /// Residual window `W`, ticks, `2..=FDI_MAX_WINDOW`.
     pub residual_window_ticks: usize,
     /// Isolation window `K`, fresh samples, `3..=FDI_MAX_WINDOW`.
@@ -212,7 +219,9 @@ impl fmt::Display for FdiParamError {
             FdiParamError::Negative { name } => write!(f, "{name}: must not be negative"),
             FdiParamError::BadStrut { strut, name } => write!(f, "struts[{strut}].{name}: must be finite and positive"),
             FdiParamError::StrutCount => write!(f, "n_struts: must be {MIN_STRUTS} to {MAX_STRUTS}"),
-            FdiParamError::OutOfRange { name } => write!(f, "{name}: out of range (windows 2 or 3 to {FDI_MAX_WINDOW}, counts >= 1)"),
+            FdiParamError::OutOfRange { name } => {
+                write!(f, "{name}: out of range (windows 2 or 3 to {FDI_MAX_WINDOW}, counts >= 1, tolerances below 1)")
+            }
             FdiParamError::DitherAboveActuatorLimit => {
                 write!(f, "dither.amplitude_n: with the preload, exceeds a strut's actuator_force_limit_n")
             }
@@ -264,6 +273,8 @@ impl<T: RealField + Copy> FdiParams<T> {
             length_noise_m,
             force_noise_n,
             scale_error: T::zero(),
+            stiffness_tolerance: T::zero(),
+            damping_tolerance: T::zero(),
             residual_window_ticks: 12,
             isolation_window_ticks: 6,
             debounce_ticks: 3,
@@ -333,7 +344,8 @@ impl<T: RealField + Copy> FdiParams<T> {
         (self.length_noise_m * self.length_noise_m + q * q / c(3.0)).sqrt()
     }
 
-    /// Residual noise `sigma_r` of strut index `i`, N (module docs).
+    /// Residual noise `sigma_r` of strut index `i` with every sample of the fit present
+    /// and the law exact, N (module docs).
     pub fn residual_sigma_n(&self, i: usize) -> T {
         let Some(s) = self.struts.get(i) else { return T::one() };
         let sl = self.effective_length_sigma_m(i);
@@ -376,7 +388,8 @@ impl<T: RealField + Copy> FdiParams<T> {
 
     /// Checks every field: strut count; per used strut finite, `k`, `l0`, stroke and
     /// actuator limit positive, `c` not negative; rate and noises positive; windows in
-    /// range; thresholds positive; dither amplitude within every actuator limit, period >= 3.
+    /// range; scale error and model tolerances not negative, tolerances below 1;
+    /// thresholds positive; dither amplitude within every actuator limit, period >= 3.
     pub fn validate(&self) -> Result<(), FdiParamError> {
         let n = usize::from(self.n_struts);
         if !(MIN_STRUTS..=MAX_STRUTS).contains(&n) {
@@ -419,6 +432,14 @@ impl<T: RealField + Copy> FdiParams<T> {
         check(self.length_noise_m, "length_noise_m", true)?;
         check(self.force_noise_n, "force_noise_n", true)?;
         check(self.scale_error, "scale_error", false)?;
+        check(self.stiffness_tolerance, "stiffness_tolerance", false)?;
+        check(self.damping_tolerance, "damping_tolerance", false)?;
+        if self.stiffness_tolerance >= T::one() {
+            return Err(FdiParamError::OutOfRange { name: "stiffness_tolerance" });
+        }
+        if self.damping_tolerance >= T::one() {
+            return Err(FdiParamError::OutOfRange { name: "damping_tolerance" });
+        }
         check(self.tail_exponent, "tail_exponent", true)?;
         check(self.correlation_inflation, "correlation_inflation", true)?;
         check(self.energy_threshold, "energy_threshold", true)?;
