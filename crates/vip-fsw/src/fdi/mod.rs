@@ -12,33 +12,49 @@
 //!
 //! **Residual.** Strut `i` (axial force, tension positive, N; lengths m; SI throughout)
 //! obeys `f = k (l - l0) + c l' - u` inside its stroke, `u` the actuator force
-//! (saturated as the actuator saturates it). Over the last `M = FDI_RATE_FIT_LEN`
-//! encoder samples `l_j` (`t_j = j - (M-1)/2`, spacing `dt = 1 / sample_rate_hz`) the
-//! least-squares line gives the smoothed length and rate at the centre sample,
+//! (saturated as the actuator saturates it). Each encoder sample `l_j` is kept with its
+//! tick. The residual of centre tick `n` uses the samples present among ticks
+//! `n - 2 ..= n + 2` (`M = FDI_RATE_FIT_LEN = 5`, spacing `dt = 1 / sample_rate_hz`),
+//! at `t_j = tick_j - n`, at least three of them and the centre's own among them (else
+//! that tick has no residual); their least-squares line gives the smoothed length and
+//! rate at the centre:
 //!
 //! ```text
-//!   l_bar = (1/M) sum l_j,        l'_hat = sum t_j l_j / (S_tt dt),   S_tt = sum t_j^2 = M (M^2 - 1) / 12
-//!   r     = f_c - (k (l_bar - l0) + c l'_hat - u_c)                   (f_c, u_c: load cell and actuator at the centre)
+//!   S0 = sum 1,  S1 = sum t_j,  S2 = sum t_j^2,  det = S0 S2 - S1^2
+//!   l_bar  = (S2 sum l_j - S1 sum t_j l_j) / det
+//!   l'_hat = (S0 sum t_j l_j - S1 sum l_j) / (det dt)
+//!   r      = f_n - (k (l_bar - l0) + c l'_hat - u_n)          (f_n, u_n: load cell and actuator at the centre)
 //! ```
 //!
-//! so the residual lags the newest sample by `(M - 1)/2 = 2` ticks. (Why a fit: the plain
-//! difference `(l_n - l_n-1)/dt` has a noise of `sqrt(2) sigma_l / dt = 1.4e-4 m/s`, i.e.
+//! With every sample present `S1 = 0`, `S2 = S_tt = M (M^2 - 1) / 12 = 10`: `l_bar` is the
+//! mean, `l'_hat = sum t_j l_j / (S_tt dt)`. The residual lags the newest sample by
+//! `(M - 1)/2 = 2` ticks; a sample completes the centre two ticks back and, when the frame
+//! before it was lost, the one three back (at most two fits per sample), so one lost
+//! frame costs one residual, its own. (Why a fit: the plain difference
+//! `(l_n - l_n-1)/dt` has a noise of `sqrt(2) sigma_l / dt = 1.4e-4 m/s`, i.e.
 //! `c x = 0.028 N`, three load-cell sigmas; the fit's `sigma_l / (dt sqrt(S_tt)) = 3.2e-5 m/s`
-//! is `0.0063 N`.) With white encoder noise `sigma_l` and load-cell noise `sigma_f`:
+//! is `0.0063 N`.) With white encoder noise `sigma_l` and load-cell noise `sigma_f`
+//! (`var l_bar = sigma_l^2 S2 / det`, `var l'_hat dt^2 = sigma_l^2 S0 / det`, covariance
+//! `-sigma_l^2 S1 / det`), each residual sample has its own variance
 //!
 //! ```text
-//!   sigma_r^2 = sigma_f^2 + k^2 sigma_l^2 / M + c^2 sigma_l^2 / (S_tt dt^2)
+//!   s_j^2     = sigma_f^2 + sigma_l^2 (k^2 S2 + (c/dt)^2 S0 - 2 k (c/dt) S1) / det
+//!               + (dk k (l_bar - l0))^2 + (dc c l'_hat)^2
+//!   sigma_j^2 = s_j^2 + (eps f_n)^2
+//!   sigma_r^2 = sigma_f^2 + k^2 sigma_l^2 / M + c^2 sigma_l^2 / (S_tt dt^2)     (all present, exact law)
 //! ```
 //!
 //! Reference (k = 1e5 N/m, c = 200 N s/m, 1e-7 m, 0.01 N, 1 kHz): `sigma_r^2 = 1e-4 + 2e-5
-//! + 4e-5`, `sigma_r = 0.0126 N`. A scale-factor error of the load cell (or of the
-//! encoder's stroke) leaves `eps f` in the residual, proportional to the strut's force:
-//! each residual sample's energy term counts with `sigma_j^2 = sigma_r^2 + (eps f_j)^2`
-//! (`eps` = [`FdiParams::scale_error`], a bound on the error, `f_j` the load cell at the
-//! centre sample), so a slew's tens of newtons do not read as a fault. The matched
-//! statistic keeps `sigma_r`: the slow forces of a slew do not correlate with the
-//! 250 Hz dither over the window. `sigma_l` includes the rounding of the float type,
-//! `sigma_l^2 + (eps l0)^2 / 3` (f32: 6e-8 m at `l0 = 0.92 m`).
+//! + 4e-5`, `sigma_r = 0.0126 N`; with the sample after the centre lost (`t = -2, -1, 0,
+//! 2`) the fit's share grows from 6e-5 to 8.3e-5 N^2. `dk`, `dc`
+//! ([`FdiParams::stiffness_tolerance`], [`FdiParams::damping_tolerance`]) are the relative
+//! tolerances of the strut's law: a strut whose `k` or `c` is off by them leaves
+//! `dk k (l - l0) + dc c l'` in the residual, and counting it as variance keeps a
+//! sample's energy term near 1 (at most 2) whatever the motion. A scale-factor error of
+//! the load cell (or of the encoder's stroke) leaves `eps f` in the residual, proportional
+//! to the strut's force (`eps` = [`FdiParams::scale_error`], a bound on the error), so
+//! that a slew's tens of newtons do not read as a fault. `sigma_l` includes the rounding
+//! of the float type, `sigma_l^2 + (eps_T l0)^2 / 3` (f32: 6e-8 m at `l0 = 0.92 m`).
 //!
 //! **Signatures.** Healthy: `r` is noise. Fractured: the load cell reads 0, so
 //! `r = u - k (l - l0) - c l'`: as large as the strut's stretch and its actuator force.
@@ -47,19 +63,25 @@
 //! are near zero and neither failure is observable; a known dither through the
 //! actuators (below) makes `u` nonzero, and then both failures give `r ~ u`.
 //!
-//! **Detection tests** over the last `W` residuals, each bounded in false-alarm
+//! **Detection tests** over the last `W` residuals (whose centres lie within the last
+//! `2 W` ticks: older ones no longer count, so after a long gap the tests wait for `W`
+//! new residuals), evaluated when a new residual came in, each bounded in false-alarm
 //! probability by `exp(-x)` (`x = tail_exponent`):
 //!
-//! - energy: `E = sum r^2 / sigma_r^2` (`sigma_j^2` with a scale error), which for white Gaussian residuals is
+//! - energy: `E = sum r_j^2 / sigma_j^2`, which for white Gaussian residuals is
 //!   chi-square with `W` degrees of freedom, whose tail obeys (Laurent and Massart 2000)
 //!   `P(E > W + 2 sqrt(W x) + 2 x) <= exp(-x)`. The overlapping fits correlate
 //!   neighbouring residuals (37 % of `sigma_r^2` comes from the fit, shared over 5
 //!   samples), raising the variance of `E` by about 1.6; the threshold inflates the
 //!   deviation terms by `alpha = correlation_inflation`:
 //!   `E_thr = W + alpha (2 sqrt(W x) + 2 x)` (W = 12, x = 30, alpha = 2: 208).
-//! - matched filter against the known actuator force: `z = sum r u / (sigma_r sqrt(sum u^2))`,
-//!   standard normal for any known `u`; `P(|z| > sqrt(2 x)) <= exp(-x)`, inflated:
-//!   `z_thr = sqrt(2 x alpha)` (11.0). Skipped while `sqrt(sum u^2) < 0.1 sigma_r`.
+//! - matched filter against the known actuator force, weighted by the samples' own
+//!   variances: `z = sum (r_j u_j / s_j^2) / sqrt(sum u_j^2 / s_j^2)`, standard normal for
+//!   any known `u`; `P(|z| > sqrt(2 x)) <= exp(-x)`, inflated: `z_thr = sqrt(2 x alpha)`
+//!   (11.0). `s_j` leaves out the scale error: the slow forces of a slew do not correlate
+//!   with the 250 Hz dither over the window. By Cauchy-Schwarz `|z| <= sqrt(sum r_j^2 /
+//!   s_j^2)`, so a law off by its tolerance cannot raise `z` much above `sqrt(2 W)`.
+//!   Skipped while `sqrt(sum u_j^2 / s_j^2) < 0.1` (nothing known to correlate).
 //!
 //! A strut whose energy or matched statistic exceeds its threshold on `D`
 //! (`debounce_ticks`) consecutive ticks is **detected** (`Suspect`, event
@@ -85,8 +107,21 @@
 //! samples not fresh for more than `stale_limit_ticks` put the strut in
 //! [`StrutDecision::SensorFault`] (event `SensorFault`); its windows restart, its
 //! tests are suspended until a valid sample (event `SensorRecovered`). A frame whose
-//! tick is not after the last one is ignored; a gap in the ticks restarts every window
-//! (the tests assume uniform sampling); both are counted. Nothing here panics.
+//! tick is not after the last one is ignored and counted. Nothing here panics.
+//!
+//! **Gaps.** A tick without a frame costs its sample and the residual centred on it,
+//! not the windows (counted in [`FdiTelemetry::gaps`]). The debounce counts consecutive
+//! evaluations, so a gap delays a detection by the ticks it has no new residual. The
+//! **blind time** is the longest any strut not isolated has gone without a new residual,
+//! `(tick - 2) - (centre of its newest residual)` ticks ([`FdiTelemetry::blind_ticks`],
+//! its maximum [`FdiTelemetry::max_blind_ticks`]): 0 while every frame arrives, 1 for a
+//! tick after one lost frame, at most `G + 2` after `G` frames lost in a row (which
+//! cost `G + 1` residuals for `G >= 2`: a sample completes at most two centres), and as
+//! long as a strut's sensor fault lasts. Latency bound: without loss, a failure is isolated
+//! at most `1 + 1 + 2 + (D - 1) + K = 12` ticks after its onset (first sample, a weak
+//! first residual, the lag, the debounce, the isolation samples); each lost frame in
+//! that chain adds at most 2 ticks (no evaluation at its own tick nor at the one its
+//! residual would have been made) or, in the isolation, 1.
 //!
 //! **Timing contract.** `applied_force_n` passed with a frame is the actuator force
 //! acting when its sensors sampled: with a zero-order hold, the command sent at the
