@@ -225,11 +225,12 @@ impl<T: RealField + Copy> Slow<T> {
         let dof = c::<T>(f64::from(self.n.saturating_sub(3).max(1)));
         let rss = (self.rtr - beta.dot(&rhs)).max(T::zero());
         let s2 = rss / dof;
+        let b = |i: usize| beta.get(i).copied().unwrap_or(T::zero());
         let t = |i: usize| {
-            let v = inv[(i, i)] * s2;
-            if v > T::zero() { beta[i] / v.sqrt() } else { T::zero() }
+            let v = inv.get((i, i)).copied().unwrap_or(T::zero()) * s2;
+            if v > T::zero() { b(i) / v.sqrt() } else { T::zero() }
         };
-        Some(([beta[0], beta[1], beta[2]], [t(0), t(1), t(2)]))
+        Some(([b(0), b(1), b(2)], [t(0), t(1), t(2)]))
     }
 }
 

@@ -44,9 +44,9 @@
 //!   sigma_r^2 = sigma_f^2 + k^2 sigma_l^2 / M + c^2 sigma_l^2 / (S_tt dt^2)     (all present, exact law)
 //! ```
 //!
-//! Reference (k = 1e5 N/m, c = 200 N s/m, 1e-7 m, 0.01 N, 1 kHz): `sigma_r^2 = 1e-4 + 2e-5
-//! + 4e-5`, `sigma_r = 0.0126 N`; with the sample after the centre lost (`t = -2, -1, 0,
-//! 2`) the fit's share grows from 6e-5 to 8.3e-5 N^2. `dk`, `dc`
+//! Reference (k = 1e5 N/m, c = 200 N s/m, 1e-7 m, 0.01 N, 1 kHz):
+//! `sigma_r^2 = 1e-4 + 2e-5 + 4e-5`, `sigma_r = 0.0126 N`; with the sample after the
+//! centre lost (`t = -2, -1, 0, 2`) the fit's share grows from 6e-5 to 8.3e-5 N^2. `dk`, `dc`
 //! ([`FdiParams::stiffness_tolerance`], [`FdiParams::damping_tolerance`]) are the relative
 //! tolerances of the strut's law: a strut whose `k` or `c` is off by them leaves
 //! `dk k (l - l0) + dc c l'` in the residual, and counting it as variance keeps a
@@ -75,13 +75,14 @@
 //!   samples), raising the variance of `E` by about 1.6; the threshold inflates the
 //!   deviation terms by `alpha = correlation_inflation`:
 //!   `E_thr = W + alpha (2 sqrt(W x) + 2 x)` (W = 12, x = 30, alpha = 2: 208).
-//! - matched filter against the known actuator force, weighted by the samples' own
-//!   variances: `z = sum (r_j u_j / s_j^2) / sqrt(sum u_j^2 / s_j^2)`, standard normal for
-//!   any known `u`; `P(|z| > sqrt(2 x)) <= exp(-x)`, inflated: `z_thr = sqrt(2 x alpha)`
-//!   (11.0). `s_j` leaves out the scale error: the slow forces of a slew do not correlate
-//!   with the 250 Hz dither over the window. By Cauchy-Schwarz `|z| <= sqrt(sum r_j^2 /
-//!   s_j^2)`, so a law off by its tolerance cannot raise `z` much above `sqrt(2 W)`.
-//!   Skipped while `sqrt(sum u_j^2 / s_j^2) < 0.1` (nothing known to correlate).
+//! - matched filter against the known actuator force centred over the window, weighted
+//!   by the sensors' and the fit's variance `v_j` alone (`w_j = 1 / v_j`, `u_w` the
+//!   weighted mean of `u`): `z = sum w_j r_j (u_j - u_w) / sqrt(sum w_j (u_j - u_w)^2)`,
+//!   standard normal for any known `u`; `P(|z| > sqrt(2 x)) <= exp(-x)`, inflated:
+//!   `z_thr = sqrt(2 x alpha)` (11.0). The law's tolerance and the scale error are
+//!   biases that follow the strut's slow stretch and force (the preload, a slew), nearly
+//!   constant over 12 ms: centring drops them with the preload, the 250 Hz dither stays.
+//!   Skipped while `sqrt(sum w_j (u_j - u_w)^2) < 0.1` (nothing known to correlate).
 //!
 //! A strut whose energy or matched statistic exceeds its threshold on `D`
 //! (`debounce_ticks`) consecutive ticks is **detected** (`Suspect`, event
@@ -510,15 +511,27 @@ impl<T: RealField + Copy> StrutFdi<T> {
             let w = p.residual_window_ticks;
             let oldest = m.last_residual.unwrap_or(0).saturating_sub(u64::try_from(w.saturating_mul(2)).unwrap_or(u64::MAX));
             let exceed = if newest.iter().any(Option::is_some) {
-                let (mut e, mut ru, mut uu, mut top, mut held) = (T::zero(), T::zero(), T::zero(), T::zero(), 0usize);
+                // The matched filter correlates the residual with the actuator force
+                // centred over the window (weights `w_j`): a residual's slow bias (the
+                // law's tolerance times a stretch that follows the slow preload and the
+                // controller's commands) does not correlate with the dither. Sums are
+                // taken about the newest sample's values (keeps f32 digits).
+                let (r0, u0) = m.res.newest(1).next().map_or((T::zero(), T::zero()), |s| (s.r, s.u));
+                let (mut e, mut top, mut held) = (T::zero(), T::zero(), 0usize);
+                let (mut sw, mut swr, mut swu, mut swru, mut swuu) = (T::zero(), T::zero(), T::zero(), T::zero(), T::zero());
                 for s in m.res.newest(w).filter(|s| s.tick >= oldest) {
                     held = held.saturating_add(1);
                     e += s.q;
                     top = top.max(s.q);
-                    ru += s.r * s.u * s.w;
-                    uu += s.u * s.u * s.w;
+                    let (x, v) = (s.r - r0, s.u - u0);
+                    sw += s.w;
+                    swr += s.w * x;
+                    swu += s.w * v;
+                    swru += s.w * x * v;
+                    swuu += s.w * v * v;
                 }
-                let norm = uu.sqrt();
+                let (ru, uu) = if sw > T::zero() { (swru - swr * swu / sw, swuu - swu * swu / sw) } else { (T::zero(), T::zero()) };
+                let norm = uu.max(T::zero()).sqrt();
                 let z = if norm > c::<T>(0.1) { ru / norm } else { T::zero() };
                 if held >= w {
                     m.report.energy = e;
