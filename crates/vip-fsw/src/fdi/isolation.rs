@@ -64,8 +64,15 @@ pub(crate) struct Isolation<T> {
     pub(crate) ref_dl: T,
     pub(crate) sum_x: T,
     pub(crate) sum_x2: T,
-    /// `sum (r - u)^2`, N^2.
+    /// `sum (r - u)^2 / sigma_j^2` (each sample's own variance).
     sum_a2: T,
+    /// Weighted residual sums about `ref_r`: `sum 1/v_j`, `sum x/v_j`, `sum x^2/v_j`
+    /// (`x = r - ref_r`, `v_j` the sensors' and the fit's variance of sample `j`), and
+    /// `sum v_j` (their mean).
+    sum_w: T,
+    sum_wr: T,
+    sum_wr2: T,
+    sum_var: T,
     /// Residual sums, relative to the first sample's (keeps f32 digits).
     ref_r: T,
     sum_r: T,
@@ -78,11 +85,29 @@ pub(crate) struct Isolation<T> {
 impl<T: RealField + Copy> Isolation<T> {
     pub(crate) fn new() -> Self {
         let z = T::zero();
-        Self { n: 0, sum_f2: z, ref_dl: z, sum_x: z, sum_x2: z, sum_a2: z, ref_r: z, sum_r: z, sum_r2: z, max_q: z, sum_q: z }
+        Self {
+            n: 0,
+            sum_f2: z,
+            ref_dl: z,
+            sum_x: z,
+            sum_x2: z,
+            sum_a2: z,
+            sum_w: z,
+            sum_wr: z,
+            sum_wr2: z,
+            sum_var: z,
+            ref_r: z,
+            sum_r: z,
+            sum_r2: z,
+            max_q: z,
+            sum_q: z,
+        }
     }
 
-    /// One fresh sample: the newest length `dl` (`l - l0`, m) and the newest residual sample.
-    pub(crate) fn add(&mut self, dl: T, res: &ResidualSample<T>) {
+    /// One new residual sample, with the length `l - l0` of its centre sample (a lost
+    /// sample has no residual and is left out, not taken as zero).
+    pub(crate) fn add(&mut self, res: &ResidualSample<T>) {
+        let dl = res.dl;
         if self.n == 0 {
             self.ref_dl = dl;
             self.ref_r = res.r;
@@ -92,8 +117,14 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x += x;
         self.sum_x2 += x * x;
         let a = res.r - res.u;
-        self.sum_a2 += a * a;
+        self.sum_a2 += a * a * res.we;
         let r = res.r - self.ref_r;
+        if res.w > T::zero() {
+            self.sum_w += res.w;
+            self.sum_wr += r * res.w;
+            self.sum_wr2 += r * r * res.w;
+            self.sum_var += T::one() / res.w;
+        }
         self.sum_r += r;
         self.sum_r2 += r * r;
         self.max_q = self.max_q.max(res.q);
@@ -107,9 +138,12 @@ impl<T: RealField + Copy> Isolation<T> {
         (self.sum_x2 - self.sum_x * self.sum_x / n).max(T::zero())
     }
 
+    /// `sum (r - r_w)^2 / v_j` about the weighted mean `r_w`.
     fn residual_scatter(&self) -> T {
-        let n = from_usize::<T>(self.n.max(1));
-        (self.sum_r2 - self.sum_r * self.sum_r / n).max(T::zero())
+        if self.sum_w <= T::zero() {
+            return T::zero();
+        }
+        (self.sum_wr2 - self.sum_wr * self.sum_wr / self.sum_w).max(T::zero())
     }
 }
 
@@ -124,21 +158,22 @@ pub(crate) fn held_window(isolation_window_ticks: usize) -> usize {
 /// the least-squares fit `r = a + b u + c cos(w t) + s sin(w t)` (`w` the rotor line,
 /// left out at 0 Hz) gives `F` of the pair `(c, s)` and `t^2` of `b`; the strut looks held
 /// if either passes its threshold.
-fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WINDOW>, p: &FdiParams<T>) -> bool {
+fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WINDOW>, p: &FdiParams<T>) -> Held {
     let n = held_window(p.isolation_window_ticks);
-    if res.len() < n || n < 6 {
-        return false;
+    if res.buf.len() < n || n < 6 {
+        return Held::default();
     }
     let ip = &p.isolation;
     let line = ip.rotor_line_hz > T::zero();
     let w = T::two_pi() * ip.rotor_line_hz / p.sample_rate_hz;
     // Normal equations of [1, u, cos, sin] (the reduced fit is the top-left 2x2 block),
-    // residuals relative to the first one's (keeps f32 digits); consecutive samples are
-    // consecutive ticks (a gap restarts the windows).
+    // residuals relative to the first one's (keeps f32 digits), each at its centre tick
+    // (a lost sample is left out; the line's phase keeps time).
     let (mut xtx, mut xtr, mut rtr) = (Matrix4::<T>::zeros(), Vector4::<T>::zeros(), T::zero());
-    let r0 = res.newest(n).next().map_or(T::zero(), |s| s.r);
-    for (j, s) in res.newest(n).enumerate() {
-        let phase = w * from_usize::<T>(j);
+    let (r0, t0) = res.newest(n).next().map_or((T::zero(), 0), |s| (s.r, s.tick));
+    for s in res.newest(n) {
+        // The span is a few windows at most, exact in f32.
+        let phase = w * c::<T>(s.tick.saturating_sub(t0) as f64);
         let x =
             if line { Vector4::new(T::one(), s.u, phase.cos(), phase.sin()) } else { Vector4::new(T::one(), s.u, T::zero(), T::zero()) };
         let r = s.r - r0;
@@ -151,37 +186,51 @@ fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WIN
         xtx.m33 = T::one();
         xtx.m44 = T::one();
     }
-    let Some(inv) = xtx.try_inverse() else { return false };
+    let Some(inv) = xtx.try_inverse() else { return Held::default() };
     let beta = inv * xtr;
     let d = from_usize::<T>(n.saturating_sub(if line { 4 } else { 2 }));
     let rss = (rtr - beta.dot(&xtr)).max(T::zero());
     let s2 = rss / d;
     if s2 <= T::zero() {
         // An exact fit: noise-free readings, the signature is whatever moves.
-        return beta.y != T::zero() || beta.z != T::zero() || beta.w != T::zero();
+        return Held { line: beta.z != T::zero() || beta.w != T::zero(), dither: beta.y != T::zero() };
     }
     let t2 = beta.y * beta.y / (inv.m22 * s2);
-    let held_by_dither = t2 > ip.held_dither_threshold;
+    let dither = t2 > ip.held_dither_threshold;
     if !line {
-        return held_by_dither;
+        return Held { line: false, dither };
     }
     // F of the line: (RSS without it - RSS with it) / 2 / s2, from the reduced 2x2 fit.
     let (a11, a12, a22) = (xtx.m11, xtx.m12, xtx.m22);
     let det = a11 * a22 - a12 * a12;
     if det <= T::zero() {
-        return held_by_dither;
+        return Held { line: false, dither };
     }
     let (b0, b1) = (xtr.x, xtr.y);
     let explained = (a22 * b0 * b0 - c::<T>(2.0) * a12 * b0 * b1 + a11 * b1 * b1) / det;
     let rss_reduced = (rtr - explained).max(rss);
     let f = (rss_reduced - rss) / (c::<T>(2.0) * s2);
-    held_by_dither || f > ip.held_line_threshold
+    Held { line: f > ip.held_line_threshold, dither }
 }
 
-/// The slow regression `r = a + b t + g s` over `N` samples (module docs).
+/// Which of the held-strut signature's two tests passed.
+#[derive(Debug, Clone, Copy, Default)]
+struct Held {
+    /// The rotors' line is in the residual: only a rigid link carries it.
+    line: bool,
+    /// The residual carries the actuator force: a rigid link, or a lost actuator (the
+    /// passive-law test tells them apart).
+    dither: bool,
+}
+
+/// The slow regression `r = a + b t + g s` over the residuals of `N` ticks (module docs).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slow<T> {
     n: u32,
+    /// Centre tick of the first residual and of the newest (the window spans ticks: a
+    /// lost sample is left out, the time regressor keeps its tick).
+    first_tick: Option<u64>,
+    last_tick: u64,
     /// `X^T X` (upper triangle: 11 12 13 22 23 33), `X^T r`, `r^T r`.
     xtx: [T; 6],
     xtr: [T; 3],
@@ -194,12 +243,17 @@ pub(crate) struct Slow<T> {
 impl<T: RealField + Copy> Slow<T> {
     pub(crate) fn new() -> Self {
         let z = T::zero();
-        Self { n: 0, xtx: [z; 6], xtr: [z; 3], rtr: z, sum_r: z, balance: z }
+        Self { n: 0, first_tick: None, last_tick: 0, xtx: [z; 6], xtr: [z; 3], rtr: z, sum_r: z, balance: z }
     }
 
-    /// Sample `j` of `n_total` with its residual and this tick's projected balance.
-    pub(crate) fn add(&mut self, res: &ResidualSample<T>, n_total: u32, balance_n: T) {
-        let t = c::<T>(f64::from(self.n)) / c::<T>(f64::from(n_total.max(1))) - c(0.5);
+    /// A residual of the window of `n_total` ticks, with its centre sample's projected
+    /// balance; `t = (tick - first) / N - 1/2`.
+    pub(crate) fn add(&mut self, res: &ResidualSample<T>, n_total: u32) {
+        let first = *self.first_tick.get_or_insert(res.tick);
+        self.last_tick = res.tick;
+        // The span is below N (the window closes at N ticks), exact in f32.
+        let j = res.tick.saturating_sub(first) as f64;
+        let t = c::<T>(j) / c::<T>(f64::from(n_total.max(1))) - c(0.5);
         let x = [T::one(), t, res.pre];
         let mut k = 0;
         for i in 0..3 {
@@ -215,12 +269,17 @@ impl<T: RealField + Copy> Slow<T> {
         }
         self.rtr += res.r * res.r;
         self.sum_r += res.r;
-        self.balance += balance_n;
+        self.balance += res.bal;
         self.n = self.n.saturating_add(1);
     }
 
     pub(crate) fn count(&self) -> u32 {
         self.n
+    }
+
+    /// Ticks spanned so far, first to newest residual inclusive.
+    pub(crate) fn span(&self) -> u64 {
+        self.first_tick.map_or(0, |f| self.last_tick.saturating_sub(f).saturating_add(1))
     }
 
     /// Coefficients `[a, b, g]` and their t statistics, or `None` if the regressors do
@@ -229,17 +288,17 @@ impl<T: RealField + Copy> Slow<T> {
         let [a11, a12, a13, a22, a23, a33] = self.xtx;
         let m = Matrix3::new(a11, a12, a13, a12, a22, a23, a13, a23, a33);
         let inv = m.try_inverse()?;
-        let [x1, x2, x3] = self.xtr;
-        let rhs = Vector3::new(x1, x2, x3);
+        let rhs = Vector3::new(self.xtr[0], self.xtr[1], self.xtr[2]);
         let beta = inv * rhs;
         let dof = c::<T>(f64::from(self.n.saturating_sub(3).max(1)));
         let rss = (self.rtr - beta.dot(&rhs)).max(T::zero());
         let s2 = rss / dof;
-        let t = |b: T, v: T| {
-            let v = v * s2;
-            if v > T::zero() { b / v.sqrt() } else { T::zero() }
+        let b = |i: usize| beta.get(i).copied().unwrap_or(T::zero());
+        let t = |i: usize| {
+            let v = inv.get((i, i)).copied().unwrap_or(T::zero()) * s2;
+            if v > T::zero() { b(i) / v.sqrt() } else { T::zero() }
         };
-        Some(([beta.x, beta.y, beta.z], [t(beta.x, inv.m11), t(beta.y, inv.m22), t(beta.z, inv.m33)]))
+        Some(([b(0), b(1), b(2)], [t(0), t(1), t(2)]))
     }
 }
 
@@ -265,7 +324,6 @@ pub(crate) enum Outcome<T> {
 pub(crate) fn decide<T: RealField + Copy>(
     m: &Monitor<T>,
     p: &FdiParams<T>,
-    sigma_r: T,
     sigma_l: T,
     strut: u8,
     flat: bool,
@@ -280,26 +338,31 @@ pub(crate) fn decide<T: RealField + Copy>(
     }
     let ip = &p.isolation;
     let force_stat = iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
-    let passive_stat = iso.sum_a2 / (sigma_r * sigma_r);
+    let passive_stat = iso.sum_a2;
     if force_stat < p.zero_force_threshold {
         return Outcome::Strut(FaultKind::Fractured, T::zero());
-    }
-    if passive_stat < ip.passive_law_threshold {
-        return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
     let length_stat = iso.length_scatter() / (sigma_l * sigma_l);
     let frozen = length_stat < p.frozen_length_threshold;
     // Held: the length stays within its noise while the platform moves around it, or
-    // while the load cell carries what only a rigid link carries (module docs).
+    // while the load cell carries what only a rigid link carries (module docs). Before
+    // the passive-law test: a held strut whose constraint force happens to equal its
+    // spring's leaves `r = u`, as a lost actuator does, but carries the rotors' line.
     let held = held_signature(&m.res, p);
-    if frozen && (platform_moves || held) {
+    if frozen && (platform_moves || held.line) {
         return Outcome::Strut(FaultKind::Stuck, T::zero());
     }
-    if held {
+    if passive_stat < ip.passive_law_threshold {
+        return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
+    }
+    if frozen && held.dither {
+        return Outcome::Strut(FaultKind::Stuck, T::zero());
+    }
+    if held.line || held.dither {
         return Outcome::Inconclusive;
     }
     // The residual does not carry the actuator's force: a sensor or a passive law.
-    let offset_stat = iso.residual_scatter() / (sigma_r * sigma_r);
+    let offset_stat = iso.residual_scatter();
     if offset_stat < ip.offset_threshold {
         return Outcome::StartSlow;
     }
@@ -318,7 +381,7 @@ pub(crate) fn decide<T: RealField + Copy>(
 
 /// The slow regression's decision (module docs), once its window is full.
 pub(crate) fn decide_slow<T: RealField + Copy>(s: &Slow<T>, p: &FdiParams<T>, strut: u8) -> Outcome<T> {
-    if s.count() < p.isolation.slow_window_ticks {
+    if s.span() < u64::from(p.isolation.slow_window_ticks) {
         return Outcome::Pending;
     }
     let thr = p.isolation.slow_threshold;

@@ -12,33 +12,49 @@
 //!
 //! **Residual.** Strut `i` (axial force, tension positive, N; lengths m; SI throughout)
 //! obeys `f = k (l - l0) + c l' - u` inside its stroke, `u` the actuator force
-//! (saturated as the actuator saturates it). Over the last `M = FDI_RATE_FIT_LEN`
-//! encoder samples `l_j` (`t_j = j - (M-1)/2`, spacing `dt = 1 / sample_rate_hz`) the
-//! least-squares line gives the smoothed length and rate at the centre sample,
+//! (saturated as the actuator saturates it). Each encoder sample `l_j` is kept with its
+//! tick. The residual of centre tick `n` uses the samples present among ticks
+//! `n - 2 ..= n + 2` (`M = FDI_RATE_FIT_LEN = 5`, spacing `dt = 1 / sample_rate_hz`),
+//! at `t_j = tick_j - n`, at least three of them and the centre's own among them (else
+//! that tick has no residual); their least-squares line gives the smoothed length and
+//! rate at the centre:
 //!
 //! ```text
-//!   l_bar = (1/M) sum l_j,        l'_hat = sum t_j l_j / (S_tt dt),   S_tt = sum t_j^2 = M (M^2 - 1) / 12
-//!   r     = f_c - (k (l_bar - l0) + c l'_hat - u_c)                   (f_c, u_c: load cell and actuator at the centre)
+//!   S0 = sum 1,  S1 = sum t_j,  S2 = sum t_j^2,  det = S0 S2 - S1^2
+//!   l_bar  = (S2 sum l_j - S1 sum t_j l_j) / det
+//!   l'_hat = (S0 sum t_j l_j - S1 sum l_j) / (det dt)
+//!   r      = f_n - (k (l_bar - l0) + c l'_hat - u_n)          (f_n, u_n: load cell and actuator at the centre)
 //! ```
 //!
-//! so the residual lags the newest sample by `(M - 1)/2 = 2` ticks. (Why a fit: the plain
-//! difference `(l_n - l_n-1)/dt` has a noise of `sqrt(2) sigma_l / dt = 1.4e-4 m/s`, i.e.
+//! With every sample present `S1 = 0`, `S2 = S_tt = M (M^2 - 1) / 12 = 10`: `l_bar` is the
+//! mean, `l'_hat = sum t_j l_j / (S_tt dt)`. The residual lags the newest sample by
+//! `(M - 1)/2 = 2` ticks; a sample completes the centre two ticks back and, when the frame
+//! before it was lost, the one three back (at most two fits per sample), so one lost
+//! frame costs one residual, its own. (Why a fit: the plain difference
+//! `(l_n - l_n-1)/dt` has a noise of `sqrt(2) sigma_l / dt = 1.4e-4 m/s`, i.e.
 //! `c x = 0.028 N`, three load-cell sigmas; the fit's `sigma_l / (dt sqrt(S_tt)) = 3.2e-5 m/s`
-//! is `0.0063 N`.) With white encoder noise `sigma_l` and load-cell noise `sigma_f`:
+//! is `0.0063 N`.) With white encoder noise `sigma_l` and load-cell noise `sigma_f`
+//! (`var l_bar = sigma_l^2 S2 / det`, `var l'_hat dt^2 = sigma_l^2 S0 / det`, covariance
+//! `-sigma_l^2 S1 / det`), each residual sample has its own variance
 //!
 //! ```text
-//!   sigma_r^2 = sigma_f^2 + k^2 sigma_l^2 / M + c^2 sigma_l^2 / (S_tt dt^2)
+//!   s_j^2     = sigma_f^2 + sigma_l^2 (k^2 S2 + (c/dt)^2 S0 - 2 k (c/dt) S1) / det
+//!               + (dk k (l_bar - l0))^2 + (dc c l'_hat)^2
+//!   sigma_j^2 = s_j^2 + (eps f_n)^2
+//!   sigma_r^2 = sigma_f^2 + k^2 sigma_l^2 / M + c^2 sigma_l^2 / (S_tt dt^2)     (all present, exact law)
 //! ```
 //!
-//! Reference (k = 1e5 N/m, c = 200 N s/m, 1e-7 m, 0.01 N, 1 kHz): `sigma_r^2 = 1e-4 + 2e-5
-//! + 4e-5`, `sigma_r = 0.0126 N`. A scale-factor error of the load cell (or of the
-//! encoder's stroke) leaves `eps f` in the residual, proportional to the strut's force:
-//! each residual sample's energy term counts with `sigma_j^2 = sigma_r^2 + (eps f_j)^2`
-//! (`eps` = [`FdiParams::scale_error`], a bound on the error, `f_j` the load cell at the
-//! centre sample), so a slew's tens of newtons do not read as a fault. The matched
-//! statistic keeps `sigma_r`: the slow forces of a slew do not correlate with the
-//! 250 Hz dither over the window. `sigma_l` includes the rounding of the float type,
-//! `sigma_l^2 + (eps l0)^2 / 3` (f32: 6e-8 m at `l0 = 0.92 m`).
+//! Reference (k = 1e5 N/m, c = 200 N s/m, 1e-7 m, 0.01 N, 1 kHz):
+//! `sigma_r^2 = 1e-4 + 2e-5 + 4e-5`, `sigma_r = 0.0126 N`; with the sample after the
+//! centre lost (`t = -2, -1, 0, 2`) the fit's share grows from 6e-5 to 8.3e-5 N^2. `dk`, `dc`
+//! ([`FdiParams::stiffness_tolerance`], [`FdiParams::damping_tolerance`]) are the relative
+//! tolerances of the strut's law: a strut whose `k` or `c` is off by them leaves
+//! `dk k (l - l0) + dc c l'` in the residual, and counting it as variance keeps a
+//! sample's energy term near 1 (at most 2) whatever the motion. A scale-factor error of
+//! the load cell (or of the encoder's stroke) leaves `eps f` in the residual, proportional
+//! to the strut's force (`eps` = [`FdiParams::scale_error`], a bound on the error), so
+//! that a slew's tens of newtons do not read as a fault. `sigma_l` includes the rounding
+//! of the float type, `sigma_l^2 + (eps_T l0)^2 / 3` (f32: 6e-8 m at `l0 = 0.92 m`).
 //!
 //! **Signatures.** Healthy: `r` is noise. Fractured: the load cell reads 0, so
 //! `r = u - k (l - l0) - c l'`: as large as the strut's stretch and its actuator force.
@@ -47,19 +63,26 @@
 //! are near zero and neither failure is observable; a known dither through the
 //! actuators (below) makes `u` nonzero, and then both failures give `r ~ u`.
 //!
-//! **Detection tests** over the last `W` residuals, each bounded in false-alarm
+//! **Detection tests** over the last `W` residuals (whose centres lie within the last
+//! `2 W` ticks: older ones no longer count, so after a long gap the tests wait for `W`
+//! new residuals), evaluated when a new residual came in, each bounded in false-alarm
 //! probability by `exp(-x)` (`x = tail_exponent`):
 //!
-//! - energy: `E = sum r^2 / sigma_r^2` (`sigma_j^2` with a scale error), which for white Gaussian residuals is
+//! - energy: `E = sum r_j^2 / sigma_j^2`, which for white Gaussian residuals is
 //!   chi-square with `W` degrees of freedom, whose tail obeys (Laurent and Massart 2000)
 //!   `P(E > W + 2 sqrt(W x) + 2 x) <= exp(-x)`. The overlapping fits correlate
 //!   neighbouring residuals (37 % of `sigma_r^2` comes from the fit, shared over 5
 //!   samples), raising the variance of `E` by about 1.6; the threshold inflates the
 //!   deviation terms by `alpha = correlation_inflation`:
 //!   `E_thr = W + alpha (2 sqrt(W x) + 2 x)` (W = 12, x = 30, alpha = 2: 208).
-//! - matched filter against the known actuator force: `z = sum r u / (sigma_r sqrt(sum u^2))`,
+//! - matched filter against the known actuator force centred over the window, weighted
+//!   by the sensors' and the fit's variance `v_j` alone (`w_j = 1 / v_j`, `u_w` the
+//!   weighted mean of `u`): `z = sum w_j r_j (u_j - u_w) / sqrt(sum w_j (u_j - u_w)^2)`,
 //!   standard normal for any known `u`; `P(|z| > sqrt(2 x)) <= exp(-x)`, inflated:
-//!   `z_thr = sqrt(2 x alpha)` (11.0). Skipped while `sqrt(sum u^2) < 0.1 sigma_r`.
+//!   `z_thr = sqrt(2 x alpha)` (11.0). The law's tolerance and the scale error are
+//!   biases that follow the strut's slow stretch and force (the preload, a slew), nearly
+//!   constant over 12 ms: centring drops them with the preload, the 250 Hz dither stays.
+//!   Skipped while `sqrt(sum w_j (u_j - u_w)^2) < 0.1` (nothing known to correlate).
 //!
 //! A strut whose energy or matched statistic exceeds its threshold on `D`
 //! (`debounce_ticks`) consecutive ticks is **detected** (`Suspect`, event
@@ -85,8 +108,21 @@
 //! samples not fresh for more than `stale_limit_ticks` put the strut in
 //! [`StrutDecision::SensorFault`] (event `SensorFault`); its windows restart, its
 //! tests are suspended until a valid sample (event `SensorRecovered`). A frame whose
-//! tick is not after the last one is ignored; a gap in the ticks restarts every window
-//! (the tests assume uniform sampling); both are counted. Nothing here panics.
+//! tick is not after the last one is ignored and counted. Nothing here panics.
+//!
+//! **Gaps.** A tick without a frame costs its sample and the residual centred on it,
+//! not the windows (counted in [`FdiTelemetry::gaps`]). The debounce counts consecutive
+//! evaluations, so a gap delays a detection by the ticks it has no new residual. The
+//! **blind time** is the longest any strut not isolated has gone without a new residual,
+//! `(tick - 2) - (centre of its newest residual)` ticks ([`FdiTelemetry::blind_ticks`],
+//! its maximum [`FdiTelemetry::max_blind_ticks`]): 0 while every frame arrives, 1 for a
+//! tick after one lost frame, at most `G + 2` after `G` frames lost in a row (which
+//! cost `G + 1` residuals for `G >= 2`: a sample completes at most two centres), and as
+//! long as a strut's sensor fault lasts. Latency bound: without loss, a failure is isolated
+//! at most `1 + 1 + 2 + (D - 1) + K = 12` ticks after its onset (first sample, a weak
+//! first residual, the lag, the debounce, the isolation samples); each lost frame in
+//! that chain adds at most 2 ticks (no evaluation at its own tick nor at the one its
+//! residual would have been made) or, in the isolation, 1.
 //!
 //! **Timing contract.** `applied_force_n` passed with a frame is the actuator force
 //! acting when its sensors sampled: with a zero-order hold, the command sent at the
@@ -98,17 +134,20 @@ mod kinds;
 mod params;
 mod window;
 
+#[cfg(test)]
+mod gap_tests;
+
 use nalgebra::RealField;
 
 pub use kinds::{FaultKind, FdiTelemetry, SensorFaultKind, StrutDecision, StrutReport};
 pub use params::{DitherParams, FdiParamError, FdiParams, IsolationParams, PreloadParams, StrutFdiParams, chi_square_bound};
 
-use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, MAX_STRUTS};
+use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, MAX_STRUTS};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::frame::SensorFrame;
 use crate::sensor_ref::{SensorFinding, SensorRef};
 use isolation::{Isolation, Outcome, Slow, decide, decide_slow, latch};
-use window::{RawSample, ResidualSample, Ring, residual, saturate};
+use window::{HALF_FIT, RAW_LEN, RawSample, ResidualNoise, ResidualSample, Ring, residual, saturate};
 
 pub(crate) fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -121,8 +160,12 @@ pub(crate) fn from_usize<T: RealField + Copy>(n: usize) -> T {
 
 #[derive(Debug, Clone)]
 pub(crate) struct Monitor<T> {
-    pub(crate) raw: Ring<RawSample<T>, FDI_RATE_FIT_LEN>,
+    pub(crate) raw: Ring<RawSample<T>, RAW_LEN>,
     pub(crate) res: Ring<ResidualSample<T>, FDI_MAX_WINDOW>,
+    /// The oldest fit centre not yet considered (`None` after a restart).
+    pub(crate) next_centre: Option<u64>,
+    /// Centre tick of the newest residual (kept across restarts: the blind time).
+    pub(crate) last_residual: Option<u64>,
     pub(crate) exceed: u32,
     pub(crate) iso: Isolation<T>,
     pub(crate) report: StrutReport<T>,
@@ -146,10 +189,11 @@ pub(crate) struct Monitor<T> {
 
 impl<T: RealField + Copy> Monitor<T> {
     fn new() -> Self {
-        let z = T::zero();
         Self {
-            raw: Ring::new(RawSample { dl: z, f: z, u: z, pre: z }),
+            raw: Ring::new(RawSample::zero()),
             res: Ring::new(ResidualSample::zero()),
+            next_centre: None,
+            last_residual: None,
             exceed: 0,
             iso: Isolation::new(),
             report: StrutReport::default(),
@@ -168,6 +212,7 @@ impl<T: RealField + Copy> Monitor<T> {
     fn restart_windows(&mut self) {
         self.raw.clear();
         self.res.clear();
+        self.next_centre = None;
         self.exceed = 0;
         self.iso = Isolation::new();
         self.slow = None;
@@ -184,7 +229,7 @@ impl<T: RealField + Copy> Monitor<T> {
     /// `sum (l - l_mean)^2 / sigma_l^2` over the rate-fit window: how much the strut's
     /// length moves (0 while the window is short or the strut is out of judgement).
     fn motion(&self, sigma_l: T) -> T {
-        let n = self.raw.len();
+        let n = self.raw.buf.len();
         if n < 3 || self.report.decision != StrutDecision::Healthy || self.sensor_out() {
             return T::zero();
         }
@@ -213,7 +258,7 @@ impl<T: RealField + Copy> Monitor<T> {
 #[derive(Debug, Clone)]
 pub struct StrutFdi<T> {
     params: FdiParams<T>,
-    sigma_r: [T; MAX_STRUTS],
+    noise: [ResidualNoise<T>; MAX_STRUTS],
     sigma_l: [T; MAX_STRUTS],
     monitors: [Monitor<T>; MAX_STRUTS],
     /// The dither commands of one period, `tick mod P` by row, when `P` is at most
@@ -222,6 +267,8 @@ pub struct StrutFdi<T> {
     last_tick: Option<u64>,
     /// Tick of the last fresh strut sample (or of the first frame).
     last_fresh_tick: Option<u64>,
+    /// Tick of the first frame (the blind time's origin).
+    first_tick: Option<u64>,
     telemetry: FdiTelemetry,
 }
 
@@ -236,7 +283,12 @@ impl<T: RealField + Copy> StrutFdi<T> {
     pub(crate) fn new_validated(params: &FdiParams<T>) -> Self {
         Self {
             params: *params,
-            sigma_r: core::array::from_fn(|i| params.residual_sigma_n(i)),
+            noise: core::array::from_fn(|i| {
+                let sp = params.struts.get(i).copied().unwrap_or_default();
+                let (dk, dc) = (params.stiffness_tolerance, params.damping_tolerance);
+                let sigma_l = params.effective_length_sigma_m(i);
+                ResidualNoise::new(&sp, sigma_l, params.force_noise_n, params.sample_rate_hz, dk, dc, params.scale_error)
+            }),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
             monitors: core::array::from_fn(|_| Monitor::new()),
             dither_table: usize::try_from(params.dither.period_ticks)
@@ -244,6 +296,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
             last_tick: None,
             last_fresh_tick: None,
+            first_tick: None,
             telemetry: FdiTelemetry::default(),
         }
     }
@@ -312,13 +365,31 @@ impl<T: RealField + Copy> StrutFdi<T> {
             }
             Some(last) if frame.tick > last.saturating_add(1) => {
                 t.gaps = t.gaps.saturating_add(1);
-                for m in self.monitors.iter_mut() {
-                    m.restart_windows();
-                }
             }
             _ => {}
         }
         self.last_tick = Some(frame.tick);
+        let first = *self.first_tick.get_or_insert(frame.tick);
+        self.take_frame(frame, applied_force_n, log);
+        self.update_blind_time(frame.tick, first);
+    }
+
+    /// The longest any strut still judged (not isolated) has gone without a new
+    /// residual, ticks, into the telemetry (module docs: blind time).
+    fn update_blind_time(&mut self, tick: u64, first: u64) {
+        let expected = tick.saturating_sub(HALF_FIT);
+        let n = usize::from(self.params.n_struts);
+        let mut blind = 0u64;
+        for m in self.monitors.iter().take(n).filter(|m| !m.latched()) {
+            let last = m.last_residual.unwrap_or(first);
+            blind = blind.max(expected.saturating_sub(last));
+        }
+        let t = &mut self.telemetry;
+        t.blind_ticks = blind;
+        t.max_blind_ticks = t.max_blind_ticks.max(blind);
+    }
+
+    fn take_frame<const N: usize>(&mut self, frame: &SensorFrame<T>, applied_force_n: &[T; MAX_STRUTS], log: &mut EventLog<T, N>) {
         let since = *self.last_fresh_tick.get_or_insert(frame.tick);
         let n = usize::from(self.params.n_struts);
         let counted = frame.n_struts == self.params.n_struts;
@@ -437,7 +508,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         }
         let id = u8::try_from(i.saturating_add(1)).unwrap_or(NO_STRUT);
         let p = &self.params;
-        let sigma_r = self.sigma_r.get(i).copied().unwrap_or(T::one());
+        let Some(noise) = self.noise.get(i).copied() else { return };
         let sigma_l = self.sigma_l.get(i).copied().unwrap_or(T::one());
         let Some(m) = self.monitors.get_mut(i) else { return };
         let mut events: [Option<Event<T>>; 3] = [None, None, None];
@@ -457,39 +528,69 @@ impl<T: RealField + Copy> StrutFdi<T> {
             events[1] = Some(Self::sensor_finding(m, sensor, finding, value, tick));
         } else if !m.latched() && !m.sensor_out() {
             let u = saturate(u, sp.actuator_force_limit_n);
-            m.raw.push(RawSample { dl, f, u, pre });
-            let mut newest = None;
-            if m.raw.len() >= FDI_RATE_FIT_LEN {
-                let (mut r, f_c) = residual(&m.raw, &sp, p.sample_rate_hz);
-                let sf = p.scale_error * f_c;
-                r.q = r.r * r.r / (sigma_r * sigma_r + sf * sf);
-                m.report.residual_n = r.r;
-                m.res.push(r);
-                newest = Some(r);
+            m.raw.push(RawSample { tick, dl, f, u, pre, bal: balance_n });
+            // The centres this sample completes: `tick - 2`, and `tick - 3` when the
+            // frame before was lost (at most two fits per sample).
+            let mut newest: [Option<ResidualSample<T>>; 2] = [None, None];
+            if let Some(hi) = tick.checked_sub(HALF_FIT) {
+                let lo = m.next_centre.unwrap_or(hi).max(hi.saturating_sub(1));
+                for (slot, centre) in newest.iter_mut().zip(lo..=hi) {
+                    if let Some(r) = residual(&m.raw, centre, &sp, p.sample_rate_hz, &noise) {
+                        m.report.residual_n = r.r;
+                        m.res.push(r);
+                        m.last_residual = Some(centre);
+                        *slot = Some(r);
+                    }
+                }
+                m.next_centre = Some(hi.saturating_add(1));
             }
+            // The last W residuals, if all lie within the last 2 W ticks; tested only
+            // when a new residual came in (the debounce counts fresh tests).
             let w = p.residual_window_ticks;
-            let exceed = if m.res.len() >= w {
-                let (mut e, mut ru, mut uu, mut top) = (T::zero(), T::zero(), T::zero(), T::zero());
-                for s in m.res.newest(w) {
-                    let x = s.r / sigma_r;
+            let oldest = m.last_residual.unwrap_or(0).saturating_sub(u64::try_from(w.saturating_mul(2)).unwrap_or(u64::MAX));
+            let exceed = if newest.iter().any(Option::is_some) {
+                // The matched filter correlates the residual with the actuator force
+                // centred over the window (weights `w_j`): a residual's slow bias (the
+                // law's tolerance times a stretch that follows the slow preload and the
+                // controller's commands) does not correlate with the dither. Sums are
+                // taken about the newest sample's values (keeps f32 digits).
+                let (r0, u0) = m.res.newest(1).next().map_or((T::zero(), T::zero()), |s| (s.r, s.u));
+                let (mut e, mut top, mut held) = (T::zero(), T::zero(), 0usize);
+                let (mut sw, mut swr, mut swu, mut swru, mut swuu) = (T::zero(), T::zero(), T::zero(), T::zero(), T::zero());
+                for s in m.res.newest(w).filter(|s| s.tick >= oldest) {
+                    held = held.saturating_add(1);
                     e += s.q;
                     top = top.max(s.q);
-                    ru += x * s.u;
-                    uu += s.u * s.u;
+                    let (x, v) = (s.r - r0, s.u - u0);
+                    sw += s.w;
+                    swr += s.w * x;
+                    swu += s.w * v;
+                    swru += s.w * x * v;
+                    swuu += s.w * v * v;
                 }
-                let norm = uu.sqrt();
-                let z = if norm > c::<T>(0.1) * sigma_r { ru / norm } else { T::zero() };
-                m.report.energy = e;
-                m.report.matched = z;
-                // Without its largest term: one outlier (a spike) does not make a fault,
-                // and a failure's residual, large on every sample, barely notices.
-                e - top > p.energy_threshold || z.abs() > p.matched_threshold
+                let (ru, uu) = if sw > T::zero() { (swru - swr * swu / sw, swuu - swu * swu / sw) } else { (T::zero(), T::zero()) };
+                let norm = uu.max(T::zero()).sqrt();
+                let z = if norm > c::<T>(0.1) { ru / norm } else { T::zero() };
+                if held >= w {
+                    m.report.energy = e;
+                    m.report.matched = z;
+                    // Without its largest term: one outlier (a spike) does not make a
+                    // fault, and a failure's residual, large on every sample, barely notices.
+                    Some(e - top > p.energy_threshold || z.abs() > p.matched_threshold)
+                } else {
+                    Some(false)
+                }
             } else {
-                false
+                None
             };
-            m.exceed = if exceed { m.exceed.saturating_add(1) } else { 0 };
+            match exceed {
+                Some(true) => m.exceed = m.exceed.saturating_add(1),
+                Some(false) => m.exceed = 0,
+                None => {}
+            }
+            let tripped = exceed == Some(true);
             // A load cell's spike: one residual term beyond the whole window's threshold.
-            let spike = newest.is_some_and(|r| r.q > p.energy_threshold) && !exceed;
+            let spike = newest.iter().flatten().any(|r| r.q > p.energy_threshold) && !tripped;
             if spike && ip.spike_count > 0 && m.report.decision == StrutDecision::Healthy {
                 if m.spikes == 0 || tick.saturating_sub(m.spike_first_tick) > u64::from(ip.slow_window_ticks) {
                     m.spikes = 0;
@@ -497,13 +598,15 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 }
                 m.spikes = m.spikes.saturating_add(1);
                 if m.spikes >= ip.spike_count {
-                    let v = newest.map_or(T::zero(), |r| r.r);
+                    let v = newest.iter().flatten().last().map_or(T::zero(), |r| r.r);
                     events[2] = Some(Self::sensor_finding(m, SensorRef::LoadCell(idx), SensorFinding::Spikes, v, tick));
                 }
             }
-            m.quiet = if exceed { 0 } else { m.quiet.saturating_add(1) };
-            if m.quiet >= ip.slow_window_ticks {
-                m.inconclusive = 0;
+            if exceed.is_some() {
+                m.quiet = if tripped { 0 } else { m.quiet.saturating_add(1) };
+                if m.quiet >= ip.slow_window_ticks {
+                    m.inconclusive = 0;
+                }
             }
             events[1] = match m.report.decision {
                 StrutDecision::Healthy if m.exceed >= p.debounce_ticks => {
@@ -517,17 +620,20 @@ impl<T: RealField + Copy> StrutFdi<T> {
                     let k = p.isolation_window_ticks;
                     let flat =
                         (ip.flatline_force_ticks > 0 && m.flat_f as usize >= k) || (ip.flatline_length_ticks > 0 && m.flat_l as usize >= k);
-                    let outcome = match (m.slow.as_mut(), newest) {
-                        (Some(slow), Some(res)) => {
-                            slow.add(&res, ip.slow_window_ticks, balance_n);
+                    // Every new residual counts, one or two (after a lost frame); a lost
+                    // one is left out, not taken as zero.
+                    let outcome = match m.slow.as_mut() {
+                        Some(slow) => {
+                            for res in newest.iter().flatten() {
+                                slow.add(res, ip.slow_window_ticks);
+                            }
                             decide_slow(slow, p, id)
                         }
-                        (Some(slow), None) => decide_slow(slow, p, id),
-                        (None, res) => {
-                            if let Some(res) = res {
-                                m.iso.add(dl, &res);
+                        None => {
+                            for res in newest.iter().flatten() {
+                                m.iso.add(res);
                             }
-                            decide(m, p, sigma_r, sigma_l, id, flat, platform_moves)
+                            decide(m, p, sigma_l, id, flat, platform_moves)
                         }
                     };
                     let stat = m.iso.sum_f2 / (p.force_noise_n * p.force_noise_n);
@@ -622,28 +728,6 @@ mod tests {
         let p32 =
             FdiParams::<f32>::suggested(6, [StrutFdiParams { natural_length_m: 0.92, ..Default::default() }; MAX_STRUTS], 1e3, 1e-7, 0.01);
         assert!(p32.effective_length_sigma_m(0) > 1.1e-7);
-    }
-
-    #[test]
-    fn residual_of_an_exact_law_is_zero() {
-        let sp = strut();
-        let mut ring = Ring::<RawSample<f64>, FDI_RATE_FIT_LEN>::new(RawSample { dl: 0.0, f: 0.0, u: 0.0, pre: 0.0 });
-        // A linear stretch: the line fit is exact, so is the residual.
-        for j in 0..7 {
-            let t = j as f64 * 1e-3;
-            let (dl, rate, u) = (1e-5 + 3e-4 * t, 3e-4, 0.2);
-            ring.push(RawSample { dl, f: 1e5 * dl + 200.0 * rate - u, u, pre: 0.0 });
-        }
-        let (r, f_c) = residual(&ring, &sp, 1000.0);
-        assert!(r.r.abs() < 1e-9, "{}", r.r);
-        let centre = 1e-5 + 3e-4 * 4e-3;
-        assert!((f_c - (1e5 * centre + 200.0 * 3e-4 - 0.2)).abs() < 1e-12, "the centre sample's load cell");
-        // A fractured strut (load cell 0) with the same motion: r = -(k dl + c l' - u) at the centre.
-        let mut broken = ring;
-        broken.buf.iter_mut().for_each(|s| s.f = 0.0);
-        let centre_dl = 1e-5 + 3e-4 * 4e-3;
-        let expect = -(1e5 * centre_dl + 200.0 * 3e-4 - 0.2);
-        assert!((residual(&broken, &sp, 1000.0).0.r - expect).abs() < 1e-9);
     }
 
     #[test]
@@ -763,7 +847,9 @@ mod tests {
 
     #[test]
     fn stuck_is_told_from_fractured() {
-        let p = FdiParams { dither: DitherParams { amplitude_n: 0.5, period_ticks: 4 }, ..params() };
+        let mut p = FdiParams { dither: DitherParams { amplitude_n: 0.5, period_ticks: 4 }, ..params() };
+        // The rotors' line: 0.7 rad per tick at 1 kHz.
+        p.isolation.rotor_line_hz = 1000.0 * 0.7 / core::f64::consts::TAU;
         let mut fdi = StrutFdi::new(&p).unwrap();
         let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
         let mut noise = Noise(5);
@@ -772,7 +858,7 @@ mod tests {
             fdi.step(&frame(tick, |_, _| 0.0, &u, &mut noise), &u, &mut log);
         }
         // Strut index 4 stuck: length frozen, load cell carries a 0.3 N constraint force
-        // that does not follow its own actuator.
+        // at the rotors' line that does not follow its own actuator.
         for tick in 100..120u64 {
             let u = p.dither_command(tick);
             let mut fr = frame(tick, |_, _| 0.0, &u, &mut noise);
@@ -815,6 +901,12 @@ mod tests {
         let mut p = good;
         p.force_noise_n = 0.0;
         assert_eq!(p.validate(), Err(FdiParamError::NotPositive { name: "force_noise_n" }));
+        let mut p = good;
+        p.stiffness_tolerance = 1.0;
+        assert_eq!(p.validate(), Err(FdiParamError::OutOfRange { name: "stiffness_tolerance" }));
+        let mut p = good;
+        p.damping_tolerance = -0.1;
+        assert_eq!(p.validate(), Err(FdiParamError::Negative { name: "damping_tolerance" }));
         let mut p = good;
         p.dither.period_ticks = 2;
         assert_eq!(p.validate(), Err(FdiParamError::OutOfRange { name: "dither.period_ticks" }));
