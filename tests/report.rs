@@ -94,6 +94,7 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             .into_iter()
             .collect(),
         sensor_faults: Vec::new(),
+        cmg_failures: Vec::new(),
         figures: Figures {
             stable: true,
             settling_time_s: Some(31.25),

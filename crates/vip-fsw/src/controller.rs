@@ -34,6 +34,11 @@
 //! platform's tilt, micro-radians, is below the law's accuracy). The steering law
 //! ([`steering`](crate::steering)) turns `h'_cmd` into gimbal rates.
 //!
+//! **Failed CMGs.** [`BaselineController::set_cmg_usage`] (the fault-aware
+//! controller's CMG monitor; the baseline itself never calls it) takes CMGs out of the
+//! steering, a stopped rotor out of `h`, and subtracts an estimated gimbal rate bias
+//! from the command ([`CmgUsage`]).
+//!
 //! **Invalid inputs.** No usable estimate (none yet, or the gyro stale, see
 //! [`estimator`](crate::estimator)): [`Mode::Standby`], gimbals at rest. Non-finite
 //! gimbal angles, or a steering failure, at an attitude tick: gimbals at rest (no
@@ -45,7 +50,7 @@ use nalgebra::{RealField, UnitQuaternion, Vector3};
 use crate::estimator::{AttitudeEstimator, EstimatorNotice, EstimatorTelemetry};
 use crate::frame::{ActuatorCommand, Mode, SensorFrame};
 use crate::params::{FswParams, ParamError};
-use crate::steering::CmgSteering;
+use crate::steering::{CmgSteering, CmgUsage};
 
 /// Per-axis PD gains (bus axes).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -151,6 +156,8 @@ pub struct BaselineController<T> {
     /// The last command, held between attitude ticks and answered to a repeated tick.
     command: ActuatorCommand<T>,
     telemetry: ControllerTelemetry<T>,
+    /// The CMGs the steering may use (all unless told otherwise).
+    cmg_usage: CmgUsage<T>,
 }
 
 impl<T: RealField + Copy> BaselineController<T> {
@@ -171,6 +178,7 @@ impl<T: RealField + Copy> BaselineController<T> {
             rate_sums: (Vector3::zeros(), Vector3::zeros(), 0),
             command: ActuatorCommand::default(),
             telemetry: ControllerTelemetry::default(),
+            cmg_usage: CmgUsage::all(),
         })
     }
 
@@ -182,6 +190,11 @@ impl<T: RealField + Copy> BaselineController<T> {
     /// The target attitude `q_inertial_from_target`.
     pub fn target(&self) -> UnitQuaternion<T> {
         self.target
+    }
+
+    /// The CMGs the steering may use from the next attitude tick (module docs).
+    pub fn set_cmg_usage(&mut self, usage: CmgUsage<T>) {
+        self.cmg_usage = usage;
     }
 
     /// The PD gains.
@@ -325,10 +338,15 @@ impl<T: RealField + Copy> BaselineController<T> {
         // The spin axes once for the momentum and the steering (the trigonometry is the
         // costliest part of the law on a single-precision FPU).
         let spin = self.steering.spin_axes(&angles);
-        let h = self.steering.momentum_from_spin_axes(&spin);
+        let usage = self.cmg_usage;
+        let h = self.steering.momentum_from_spin_axes_used(&spin, &usage);
         let hdot_cmd = -torque - omega_up.cross(&h);
-        match self.steering.steer_from_spin_axes(&spin, &hdot_cmd) {
-            Ok(out) => {
+        match self.steering.steer_used(&spin, &hdot_cmd, &usage.usable) {
+            Ok(mut out) => {
+                let limit = self.steering.gimbal_rate_limit_rad_s();
+                for (r, b) in out.gimbal_rate_rad_s.iter_mut().zip(usage.rate_offset.iter()) {
+                    *r = (*r - *b).max(-limit).min(limit);
+                }
                 if out.rate_scale < T::one() {
                     inc(&mut self.telemetry.rate_limited);
                 }

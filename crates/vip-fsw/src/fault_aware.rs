@@ -10,6 +10,10 @@
 //!                 strut commands: the FDI dither on the healthy struts (if enabled)
 //! ```
 //!
+//! CMGs: the CMG monitor ([`cmg_fdi`](crate::cmg_fdi)) steps after the law every base
+//! tick with the gimbal rates sent the tick before; its findings set the steering's
+//! [`CmgUsage`](crate::steering::CmgUsage) from the next tick on (no mode change).
+//!
 //! The failure set only grows: an isolated failure is latched by the FDI, and the law a
 //! set selects is defined for any set ([`reconfig`](crate::reconfig)). The attitude law
 //! runs at the attitude rate; the monitor and the event log at the base rate. Everything
@@ -19,7 +23,8 @@
 
 use nalgebra::{RealField, Vector3};
 
-use crate::consts::{EVENT_LOG_CAPACITY, MAX_STRUTS};
+use crate::cmg_fdi::{CmgFdi, CmgFdiParamError, CmgFdiParams};
+use crate::consts::{EVENT_LOG_CAPACITY, MAX_STRUTS, NUM_CMGS};
 use crate::controller::BaselineController;
 use crate::estimator::{EstimateStatus, EstimatorNotice};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
@@ -42,6 +47,8 @@ pub struct FaultAwareParams<T> {
     pub dither: bool,
     /// The attitude sensors' monitor ([`gyro_fdi`](crate::gyro_fdi)).
     pub gyro: GyroFdiParams<T>,
+    /// The CMG monitor's parameters.
+    pub cmg_fdi: CmgFdiParams<T>,
 }
 
 /// Why the fault-aware controller could not be built.
@@ -57,6 +64,8 @@ pub enum FaultAwareError {
     StrutCount,
     /// The attitude sensors' monitor's parameters were refused.
     Sensors(GyroFdiParamError),
+    /// The CMG monitor's parameters were refused.
+    CmgFdi(CmgFdiParamError),
 }
 
 impl core::fmt::Display for FaultAwareError {
@@ -67,6 +76,7 @@ impl core::fmt::Display for FaultAwareError {
             Self::Table(e) => write!(f, "{e}"),
             Self::StrutCount => write!(f, "the strut monitor and the reconfiguration table disagree on the strut count"),
             Self::Sensors(e) => write!(f, "attitude sensor monitor: {e}"),
+            Self::CmgFdi(e) => write!(f, "CMG monitor: {e}"),
         }
     }
 }
@@ -123,6 +133,9 @@ pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     period_s: T,
     mode: Mode,
     telemetry: FaultAwareTelemetry<T>,
+    /// The CMG monitor and the gimbal rates sent last tick (acting at this frame), rad/s.
+    cmg: CmgFdi<T>,
+    gimbal_sent: [T; NUM_CMGS],
 }
 
 fn code_value<T: RealField + Copy>(x: u8) -> T {
@@ -156,6 +169,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         if params.table.n_struts != params.fdi.n_struts {
             return Err(FaultAwareError::StrutCount);
         }
+        let cmg = CmgFdi::new(&params.cmg_fdi).map_err(FaultAwareError::CmgFdi)?;
         // Everything is checked: the monitor is built in the result (no fallible
         // temporary of its size on the stack, which matters on a 16 KiB target).
         Ok(Self {
@@ -171,6 +185,8 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             period_s: T::one() / params.base.rate_hz,
             mode: Mode::Nominal,
             telemetry: FaultAwareTelemetry::default(),
+            cmg,
+            gimbal_sent: [T::zero(); NUM_CMGS],
         })
     }
 
@@ -187,6 +203,11 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// The attitude sensors' monitor (what it isolated, its counters).
     pub fn sensor_monitor(&self) -> &GyroFdi<T> {
         &self.sensors
+    }
+
+    /// The CMG monitor (its findings and counters).
+    pub fn cmg_fdi(&self) -> &CmgFdi<T> {
+        &self.cmg
     }
 
     /// The event log (drain it into telemetry with [`EventLog::drain`]).
@@ -297,6 +318,11 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         }
         self.applied_n = cmd.strut_force_cmd_n;
         self.sensors.note_torque(&cmd.torque_cmd_up_nm);
+        // The CMG monitor, and what it found for the next attitude tick's steering.
+        let estimate = self.base.estimator().attitude().map(|q| (q, self.base.estimator().omega_bus_rad_s()));
+        self.cmg.step(frame, &self.gimbal_sent, estimate, self.base.steering(), &mut self.log);
+        self.base.set_cmg_usage(self.cmg.usage());
+        self.gimbal_sent = cmd.gimbal_rate_cmd_rad_s;
         cmd
     }
 }

@@ -36,6 +36,7 @@
 #![deny(unsafe_code)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 
+pub mod cmg_fdi;
 pub mod consts;
 pub mod controller;
 pub mod estimator;
@@ -51,6 +52,7 @@ pub mod steering;
 #[cfg(test)]
 mod test_support;
 
+pub use cmg_fdi::{CmgFdi, CmgFdiParamError, CmgFdiParams, CmgFdiTelemetry};
 pub use controller::{AttitudeContext, BaselineController, ControllerTelemetry, PdGains};
 pub use estimator::{AttitudeEstimator, EstimateStatus, EstimatorNotice, EstimatorTelemetry};
 pub use events::{Event, EventCode, EventLog, Severity};
@@ -61,7 +63,7 @@ pub use gyro_fdi::{GyroFdi, GyroFdiParamError, GyroFdiParams, GyroFdiTelemetry};
 pub use params::{CmgParams, EstimatorLimits, FswParams, ParamError};
 pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
 pub use sensor_ref::{CmgFinding, SensorFinding, SensorRef};
-pub use steering::{CmgSteering, SteeringError, SteeringOutput};
+pub use steering::{CmgSteering, CmgUsage, SteeringError, SteeringOutput};
 
 /// The baseline controller in single precision (the onboard build).
 pub type BaselineControllerF32 = BaselineController<f32>;

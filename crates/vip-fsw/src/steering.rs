@@ -23,6 +23,15 @@
 //! `det(A A^T)` is reported as the singularity measure. Last, if any gimbal rate exceeds
 //! the limit the whole vector is scaled down by one factor, which keeps the direction of
 //! the torque and shortens it.
+//!
+//! **Failed CMGs** ([`CmgUsage`], from the CMG monitor [`crate::cmg_fdi`]). An unusable
+//! CMG's column of `A` is zero, so the same SR inverse steers the remaining ones (its
+//! rate is zero: `A^T y` has a zero row there) and stays bounded at the three-CMG
+//! singularities, which are more frequent (`docs/cmg-faults.md`). A stuck gimbal's
+//! momentum stays in `h` (fixed); a stopped rotor's leaves it (`momentum_scale` 0). A
+//! gimbal with a rate bias stays in `A`: its estimated bias is subtracted from its
+//! command ([`CmgUsage::rate_offset`], then the rate limit), because excluding it would
+//! leave it turning at the bias with a rotor's full momentum.
 
 use core::fmt;
 
@@ -63,6 +72,36 @@ pub struct SteeringOutput<T> {
     pub lambda: T,
     /// The uniform rate-limit factor applied, in (0, 1]; 1 if no gimbal was at its limit.
     pub rate_scale: T,
+}
+
+/// Which CMGs the steering law may use, and how (see the module docs). `all()` is the
+/// healthy cluster.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CmgUsage<T> {
+    /// The CMG's column is in `A`.
+    pub usable: [bool; NUM_CMGS],
+    /// Share of `h0` the rotor still has in `h` (1, or 0 for a stopped rotor).
+    pub momentum_scale: [T; NUM_CMGS],
+    /// Subtracted from the CMG's rate command (an estimated servo rate bias), rad/s.
+    pub rate_offset: [T; NUM_CMGS],
+}
+
+impl<T: RealField + Copy> CmgUsage<T> {
+    /// Every CMG usable, rotors at `h0`, no offsets.
+    pub fn all() -> Self {
+        Self { usable: [true; NUM_CMGS], momentum_scale: [T::one(); NUM_CMGS], rate_offset: [T::zero(); NUM_CMGS] }
+    }
+
+    /// True for the healthy cluster.
+    pub fn is_all(&self) -> bool {
+        *self == Self::all()
+    }
+}
+
+impl<T: RealField + Copy> Default for CmgUsage<T> {
+    fn default() -> Self {
+        Self::all()
+    }
 }
 
 /// The steering law of the four-CMG cluster: the cluster's geometry as the flight
@@ -150,6 +189,11 @@ impl<T: RealField + Copy> CmgSteering<T> {
         spin_axes.iter().fold(Vector3::zeros(), |acc, s| acc + s) * self.h0
     }
 
+    /// Cluster momentum with each rotor's share of `usage`, `h = h0 sum m_j s_j`, N m s.
+    pub fn momentum_from_spin_axes_used(&self, spin_axes: &[Vector3<T>; NUM_CMGS], usage: &CmgUsage<T>) -> Vector3<T> {
+        spin_axes.iter().zip(usage.momentum_scale.iter()).fold(Vector3::zeros(), |acc, (s, m)| acc + s * *m) * self.h0
+    }
+
     /// Cluster momentum `h = h0 sum s_j`, up frame, N m s.
     pub fn momentum_nms(&self, angles_rad: &[T; NUM_CMGS]) -> Vector3<T> {
         self.momentum_from_spin_axes(&self.spin_axes(angles_rad))
@@ -186,10 +230,26 @@ impl<T: RealField + Copy> CmgSteering<T> {
         spin_axes: &[Vector3<T>; NUM_CMGS],
         hdot_cmd_up_nm: &Vector3<T>,
     ) -> Result<SteeringOutput<T>, SteeringError> {
+        self.steer_used(spin_axes, hdot_cmd_up_nm, &[true; NUM_CMGS])
+    }
+
+    /// [`CmgSteering::steer_from_spin_axes`] with only the `usable` CMGs' columns in `A`
+    /// (the others get rate zero).
+    pub fn steer_used(
+        &self,
+        spin_axes: &[Vector3<T>; NUM_CMGS],
+        hdot_cmd_up_nm: &Vector3<T>,
+        usable: &[bool; NUM_CMGS],
+    ) -> Result<SteeringOutput<T>, SteeringError> {
         if !spin_axes.iter().flat_map(|s| s.iter()).chain(hdot_cmd_up_nm.iter()).all(|x| x.is_finite()) {
             return Err(SteeringError::NonFiniteInput);
         }
-        let a = self.torque_matrix_from_spin_axes(spin_axes);
+        let mut a = self.torque_matrix_from_spin_axes(spin_axes);
+        for (mut col, used) in a.column_iter_mut().zip(usable.iter()) {
+            if !*used {
+                col.fill(T::zero());
+            }
+        }
         let aat: Matrix3<T> = a * a.transpose();
         let det = aat.determinant();
         let lambda = self.lambda0 * (-self.mu * det).exp();
@@ -340,6 +400,40 @@ mod tests {
         let m = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0);
         let b = Vector3::new(1.0, -2.0, 0.5);
         assert!((m * solve3(&m, &b).unwrap() - b).norm() < 1e-14);
+    }
+
+    /// Three CMGs: the failed one gets no rate, the other three still produce the
+    /// command up to the SR bias, in f32 and f64.
+    fn three_cmgs<T: RealField + Copy>(tol: f64) {
+        let cl = CmgSteering::new(&reference_params::<T>().cmg);
+        let h0 = cl.rotor_momentum_nms();
+        for out_j in 0..4 {
+            let mut usable = [true; 4];
+            usable[out_j] = false;
+            for angles in poses::<T>() {
+                let hdot = v::<T>(0.3, -0.4, 1.2);
+                let out = cl.steer_used(&cl.spin_axes(&angles), &hdot, &usable).unwrap();
+                assert_eq!(out.gimbal_rate_rad_s[out_j], T::zero());
+                let mut a = cl.torque_matrix(&angles);
+                a.column_mut(out_j).fill(T::zero());
+                let got = a * Vector4::from(out.gimbal_rate_rad_s);
+                let aat = a * a.transpose();
+                let sigma_min = f(SymmetricEigen::new(aat).eigenvalues.min());
+                let bias = f(out.lambda) / (sigma_min + f(out.lambda));
+                let err = f((got - hdot / h0).norm()) / f((hdot / h0).norm());
+                assert!(err <= bias + tol, "CMG {out_j} out, {angles:?}: {err:e} > {bias:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn steering_three_cmgs_f64() {
+        three_cmgs::<f64>(1e-12);
+    }
+
+    #[test]
+    fn steering_three_cmgs_f32() {
+        three_cmgs::<f32>(2e-5);
     }
 
     /// `t_j = d s_j / d delta_j`: the torque matrix is the derivative of the momentum.

@@ -63,3 +63,26 @@ pub fn reference_limits<T: RealField + Copy>() -> EstimatorLimits<T> {
         star_stale_limit_s: c(300.0),
     }
 }
+
+/// A small deterministic generator of Gaussian test noise (64-bit LCG, Box-Muller).
+pub struct Lcg(u64);
+
+impl Lcg {
+    /// Seeded.
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+    }
+
+    /// Uniform in (0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal.
+    pub fn gaussian(&mut self) -> f64 {
+        use nalgebra::ComplexField;
+        let (u, w) = (self.uniform(), self.uniform());
+        ComplexField::sqrt(-2.0 * ComplexField::ln(u)) * ComplexField::cos(core::f64::consts::TAU * w)
+    }
+}

@@ -79,6 +79,7 @@
 
 use nalgebra::{Matrix3x4, Vector3};
 
+use crate::cmg_failure::RotorMomenta;
 use crate::config::{CmgClusterConfig, CmgConfig, MAX_ROTOR_HARMONICS};
 use crate::consts::NUM_CMGS;
 use crate::integrator::OdeState;
@@ -538,6 +539,20 @@ impl CmgCluster {
         gimbal_accel: &[f64; NUM_CMGS],
         up: &BodyState,
     ) -> (Vector3<f64>, Vector3<f64>) {
+        self.imbalance_scaled(phasors, spin, state, gimbal_accel, up, &[1.0; NUM_CMGS])
+    }
+
+    /// [`CmgCluster::imbalance_with`] with each rotor's loads multiplied by `scale`
+    /// (a slowing rotor's `(Omega / Omega0)^2`).
+    fn imbalance_scaled(
+        &self,
+        phasors: &RotorPhasors,
+        spin: &[Vector3<f64>; NUM_CMGS],
+        state: &CmgState,
+        gimbal_accel: &[f64; NUM_CMGS],
+        up: &BodyState,
+        scale: &[f64; NUM_CMGS],
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let (mut force, mut torque) = (Vector3::zeros(), Vector3::zeros());
         if !self.imbalance {
             return (force, torque);
@@ -545,6 +560,10 @@ impl CmgCluster {
         let omega = up.omega_rad_s;
         let v_up = up.rotation().transpose() * up.velocity_m_s;
         for j in 0..NUM_CMGS {
+            let w2 = scale.get(j).copied().unwrap_or(1.0);
+            if w2 == 0.0 {
+                continue;
+            }
             let (Some(g), Some(s), Some(p), Some(k), Some(inv), Some(lines), Some(n), Some(ph), Some(rate), Some(accel)) = (
                 self.gimbal_axis.get(j),
                 spin.get(j),
@@ -570,16 +589,16 @@ impl CmgCluster {
                     let (c, sn) = turn(*ph, line.static_phase);
                     let first = (e1 * c + e2 * sn) * line.static_kg_m;
                     let mom = w.cross(&first);
-                    let f = -(alpha.cross(&first) + w.cross(&mom) + omega.cross(&mom));
+                    let f = -(alpha.cross(&first) + w.cross(&mom) + omega.cross(&mom)) * w2;
                     force += f;
-                    torque += p.cross(&f) - v.cross(&mom);
+                    torque += p.cross(&f) - v.cross(&mom) * w2;
                 }
                 if line.dynamic_kg_m2 != 0.0 {
                     let (c, sn) = turn(*ph, line.dynamic_phase);
                     let m = s.cross(&(e1 * c + e2 * sn));
                     let di = |x: &Vector3<f64>| (s * m.dot(x) + m * s.dot(x)) * line.dynamic_kg_m2;
                     let d = di(&w);
-                    torque -= (w + omega).cross(&d) + di(&alpha);
+                    torque -= ((w + omega).cross(&d) + di(&alpha)) * w2;
                 }
             }
         }
@@ -608,6 +627,40 @@ impl CmgCluster {
         let h_rate = torque_axes.iter().zip(state.gimbal_rate_rad_s.iter()).fold(Vector3::zeros(), |acc, (t, r)| acc + t * *r)
             * self.rotor_momentum_nms;
         let (force, imbalance) = self.imbalance_with(phasors, &spin, state, gimbal_accel, up);
+        (force, -h_rate - up.omega_rad_s.cross(&h) + imbalance)
+    }
+
+    /// [`CmgCluster::loads_up`] with each rotor's own momentum `h_j` and its rate `h_j'`
+    /// (a rotor spinning down, [`crate::cmg_failure`]): `h = sum h_j s_j`,
+    /// `h' = sum (h_j delta_j' t_j + h_j' s_j)`, the imbalance scaled by `(h_j / h0)^2`.
+    pub fn loads_up_rotors(
+        &self,
+        phasors: &RotorPhasors,
+        state: &CmgState,
+        gimbal_accel: &[f64; NUM_CMGS],
+        up: &BodyState,
+        rotors: &RotorMomenta,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let spin = self.spin_axes(state);
+        let (mut h, mut h_rate) = (Vector3::zeros(), Vector3::zeros());
+        let mut scale = [1.0; NUM_CMGS];
+        for j in 0..NUM_CMGS {
+            let (Some(s), Some(g), Some(r), Some(hj), Some(hj_rate), Some(w2)) = (
+                spin.get(j),
+                self.gimbal_axis.get(j),
+                state.gimbal_rate_rad_s.get(j),
+                rotors.h_nms.get(j),
+                rotors.rate_nm.get(j),
+                scale.get_mut(j),
+            ) else {
+                continue;
+            };
+            h += s * *hj;
+            h_rate += g.cross(s) * (*hj * *r) + s * *hj_rate;
+            let ratio = if self.rotor_momentum_nms > 0.0 { *hj / self.rotor_momentum_nms } else { 1.0 };
+            *w2 = ratio * ratio;
+        }
+        let (force, imbalance) = self.imbalance_scaled(phasors, &spin, state, gimbal_accel, up, &scale);
         (force, -h_rate - up.omega_rad_s.cross(&h) + imbalance)
     }
 }

@@ -24,6 +24,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 pub mod cmg;
+pub mod cmg_failure;
 pub mod config;
 pub mod constraint;
 pub mod consts;

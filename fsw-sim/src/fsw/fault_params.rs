@@ -20,6 +20,7 @@ use vip_fsw::{FaultAwareParams, FractureGains, ReconfigTable};
 use vip_model::{StrutModel, VipConfig};
 
 use crate::analysis::mechanism::mechanism;
+use crate::fsw::cmg_fdi_params::cmg_fdi_params;
 use crate::fsw::fdi_params::fdi_params;
 use crate::fsw::fsw_params::fsw_params;
 use crate::fsw::gyro_fdi_params::gyro_fdi_params;
@@ -81,5 +82,6 @@ pub fn fault_aware_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude
         table: reconfig_table(cfg)?,
         dither: dither_amplitude_n > 0.0,
         gyro: gyro_fdi_params(cfg),
+        cmg_fdi: cmg_fdi_params(cfg),
     })
 }

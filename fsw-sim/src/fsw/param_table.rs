@@ -21,7 +21,9 @@ use std::fmt::Write as _;
 use anyhow::{Context, bail};
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
-use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};
+use vip_fsw::{
+    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,
+};
 
 use crate::fsw::fault_params::fault_aware_params;
 use crate::input::config::parse_config;
@@ -63,7 +65,7 @@ pub fn param_table(src: &TableSource<'_>) -> anyhow::Result<String> {
     out.push_str("use nalgebra::{Matrix3, Vector3};\n");
     out.push_str("use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};\n");
     out.push_str(
-        "use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};\n\n",
+        "use vip_fsw::{\n    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,\n};\n\n",
     );
     out.push_str("/// The fault-aware controller's parameters (see the module header for their source).\n");
     out.push_str("pub fn params() -> FaultAwareParams<f32> {\n");
@@ -183,7 +185,7 @@ fn array<T>(items: &[T], each: impl Fn(&T) -> anyhow::Result<Expr>) -> anyhow::R
 }
 
 fn fault_aware(p: &FaultAwareParams<f32>) -> anyhow::Result<Expr> {
-    let FaultAwareParams { base, fdi, table, dither, gyro } = p;
+    let FaultAwareParams { base, fdi, table, dither, gyro, cmg_fdi } = p;
     Ok(Expr::Struct(
         "FaultAwareParams",
         vec![
@@ -192,6 +194,7 @@ fn fault_aware(p: &FaultAwareParams<f32>) -> anyhow::Result<Expr> {
             ("table", reconfig(table)?),
             ("dither", lit(dither)),
             ("gyro", gyro_fdi(gyro)?),
+            ("cmg_fdi", cmg_fdi_params(cmg_fdi)?),
         ],
     ))
 }
@@ -226,6 +229,40 @@ fn gyro_fdi(p: &GyroFdiParams<f32>) -> anyhow::Result<Expr> {
             ("arbitration_min_samples", lit(arbitration_min_samples)),
             ("arbitration_max_samples", lit(arbitration_max_samples)),
             ("rotation_per_length", array(rotation_per_length, v3)?),
+        ],
+    ))
+}
+
+fn cmg_fdi_params(p: &CmgFdiParams<f32>) -> anyhow::Result<Expr> {
+    let CmgFdiParams {
+        base_period_s,
+        gimbal_time_constant_s,
+        window_ticks,
+        persistence,
+        angle_threshold_rad,
+        rate_threshold_rad,
+        rate_scale_threshold,
+        inertia_total_bus_kg_m2,
+        momentum_divisor,
+        momentum_threshold_nms,
+        momentum_persistence,
+        momentum_reference_time_constant_s,
+    } = p;
+    Ok(Expr::Struct(
+        "CmgFdiParams",
+        vec![
+            ("base_period_s", f(*base_period_s)?),
+            ("gimbal_time_constant_s", f(*gimbal_time_constant_s)?),
+            ("window_ticks", lit(window_ticks)),
+            ("persistence", lit(persistence)),
+            ("angle_threshold_rad", f(*angle_threshold_rad)?),
+            ("rate_threshold_rad", f(*rate_threshold_rad)?),
+            ("rate_scale_threshold", f(*rate_scale_threshold)?),
+            ("inertia_total_bus_kg_m2", m3(inertia_total_bus_kg_m2)?),
+            ("momentum_divisor", lit(momentum_divisor)),
+            ("momentum_threshold_nms", f(*momentum_threshold_nms)?),
+            ("momentum_persistence", lit(momentum_persistence)),
+            ("momentum_reference_time_constant_s", f(*momentum_reference_time_constant_s)?),
         ],
     ))
 }

@@ -40,6 +40,7 @@ use anyhow::Context;
 use nalgebra::{UnitQuaternion, Vector3};
 use vip_fsw::SensorFrame;
 use vip_model::cmg::{CmgCluster, CmgState, RotorPhasors};
+use vip_model::cmg_failure::CmgFailures;
 use vip_model::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_model::dynamics::Evaluation;
 use vip_model::environment::{Bodies, Environment};
@@ -198,6 +199,8 @@ struct Loop<'a> {
     scn: &'a Scenario,
     plant: Plant,
     cluster: CmgCluster,
+    /// The scenario's CMG failures (stuck or biased gimbal servos, rotors spinning down).
+    cmg_failures: CmgFailures,
     gimbals: CmgState,
     sensors: SensorSuite,
     metrics: Metrics,
@@ -244,6 +247,11 @@ impl<'a> Loop<'a> {
         }
         plant.set_state(initial_state(plant.state(), scn.initial.attitude_error_deg, scn.initial.rate_deg_s));
         let cluster = CmgCluster::new(&cfg.cmg, scn.disturbances.imbalance);
+        let mut cmg_failures = CmgFailures::new();
+        for f in &scn.cmg_failures {
+            // Checked by the scenario reader (CMG id, one failure per CMG, values).
+            cmg_failures.schedule(*f).map_err(|e| anyhow::anyhow!("CMG failure on CMG {}: {e}", f.cmg + 1))?;
+        }
         let mut sensors = SensorSuite::new(&cfg.sensors, scn.seed, scn.disturbances.sensor_noise).context("sensors")?;
         for f in &scn.sensor_faults {
             // Checked by the scenario reader against the same platform.
@@ -257,11 +265,13 @@ impl<'a> Loop<'a> {
         Ok(Self {
             scn,
             cluster,
+            cmg_failures,
             gimbals: CmgState::default(),
             sensors,
             metrics: Metrics::new(scn.duration_s, base_hz),
             faults: FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz)
-                .with_sensor_faults(scn.sensor_faults.iter().map(|f| (f.sensor.to_string(), f.at_s)).collect()),
+                .with_sensor_faults(scn.sensor_faults.iter().map(|f| (f.sensor.to_string(), f.at_s)).collect())
+                .with_cmg_failures(scn.cmg_failures.iter().map(|f| (u8::try_from(f.cmg + 1).unwrap_or(u8::MAX), f.at_s)).collect()),
             contacts,
             per_tick,
             // Rows are written at base ticks: the output rate is capped at the monitor rate.
@@ -331,7 +341,9 @@ impl<'a> Loop<'a> {
         }
         // The loads at the plant's own clock, as the next step's first stage takes them.
         let tp = self.plant.time_s();
-        let mut inputs = cmg_loads(&self.cluster, &self.phasors, self.plant.state(), &self.gimbals, &self.rate_cmd);
+        // A gimbal stuck from the next step on reads still already (the step holds it).
+        self.cmg_failures.hold_stuck(tp, &mut self.gimbals);
+        let mut inputs = cmg_loads(&self.cluster, &self.cmg_failures, tp, &self.phasors, self.plant.state(), &self.gimbals, &self.rate_cmd);
         inputs.strut_actuator_n = self.strut_cmd;
         if let Some((env, bodies)) = &self.env {
             env.add_to(bodies, tp, self.plant.state(), &mut inputs);
@@ -425,11 +437,19 @@ impl<'a> Loop<'a> {
     /// One plant step of `h` with the held commands.
     fn step(&mut self) -> Result<(), StepError> {
         let h = self.scn.step_s;
-        let (cluster, cmd, strut_cmd, env) = (&self.cluster, self.rate_cmd, self.strut_cmd, &self.env);
+        let t0 = self.plant.time_s();
+        let mut held = self.gimbals;
+        self.cmg_failures.hold_stuck(t0, &mut held);
+        if held != self.gimbals {
+            // The tick's loads were of the gimbals before the onset.
+            self.gimbals = held;
+            self.known = None;
+        }
+        let (cluster, failures, cmd, strut_cmd, env) = (&self.cluster, &self.cmg_failures, self.rate_cmd, self.strut_cmd, &self.env);
+        let h0 = cluster.rotor_momentum_nms();
         // The rotor phases at the RK4 stage times t, t + h/2, t + h, from the present
         // phasors turned on (a sincos per line per step saved, and the same phasors as the
         // tick's loads, so its evaluation can stand for the first stage).
-        let t0 = self.plant.time_s();
         let p0 = self.phasors;
         let stages = [p0, p0.turned(&self.half_turn), p0.turned(&self.full_turn)];
         self.phasor_age += 1;
@@ -443,8 +463,9 @@ impl<'a> Loop<'a> {
         let known = self.known.take();
         self.plant.step_coupled_reusing(h, &mut self.gimbals, known.as_ref().map(|(i, r)| (i, r)), |t, x, g| {
             let phasors = cluster.stage_phasors(&stages, t0, h, t);
-            let rate = cluster.rate(g, &cmd);
-            let (force_up_n, torque_up_nm) = cluster.loads_up(&phasors, g, &rate.rate_rate, &x.up);
+            // The servo's failures as at the step's start, the rotors' decay at the stage's time.
+            let rate = failures.rate(cluster, t0, g, &cmd);
+            let (force_up_n, torque_up_nm) = cluster.loads_up_rotors(&phasors, g, &rate.rate_rate, &x.up, &failures.rotors(h0, t));
             let mut inputs = Inputs { force_up_n, torque_up_nm, strut_actuator_n: strut_cmd, ..Inputs::default() };
             // The environment's loads from this stage's state and time.
             if let Some((env, bodies)) = env {
@@ -470,6 +491,7 @@ impl<'a> Loop<'a> {
             seed: scn.seed,
             failures: scn.failures.iter().map(FailureRecord::of).collect(),
             sensor_faults: scn.sensor_faults.iter().map(summary::SensorFaultRecord::of).collect(),
+            cmg_failures: scn.cmg_failures.iter().map(summary::CmgFailureRecord::of).collect(),
             verdict: verdict(&figures, error.as_deref(), &scn.failures) + &lost_axes_note(&faults),
             figures,
             sim_time_s: sim_time,
@@ -505,10 +527,19 @@ fn environment(scn: &Scenario, plant: &Plant) -> Option<(Environment, Bodies)> {
 /// Steps between fresh computations of the rotor phasors (0.5 s at the 0.5 ms step).
 const PHASOR_ANCHOR_STEPS: u32 = 1000;
 
-/// Loads on the up platform: CMG reaction torque plus rotor imbalance, the gimbals
-/// under the held rate command `cmd`.
-fn cmg_loads(cluster: &CmgCluster, phasors: &RotorPhasors, x: &PlantState, g: &CmgState, cmd: &[f64; NUM_CMGS]) -> Inputs {
-    let accel = cluster.rate(g, cmd).rate_rate;
-    let (force_up_n, torque_up_nm) = cluster.loads_up(phasors, g, &accel, &x.up);
+/// Loads on the up platform at `t`: CMG reaction torque plus rotor imbalance, the
+/// gimbals under the held rate command `cmd` and the CMG failures begun by `t`.
+fn cmg_loads(
+    cluster: &CmgCluster,
+    failures: &CmgFailures,
+    t: f64,
+    phasors: &RotorPhasors,
+    x: &PlantState,
+    g: &CmgState,
+    cmd: &[f64; NUM_CMGS],
+) -> Inputs {
+    let accel = failures.rate(cluster, t, g, cmd).rate_rate;
+    let rotors = failures.rotors(cluster.rotor_momentum_nms(), t);
+    let (force_up_n, torque_up_nm) = cluster.loads_up_rotors(phasors, g, &accel, &x.up, &rotors);
     Inputs { force_up_n, torque_up_nm, ..Inputs::default() }
 }

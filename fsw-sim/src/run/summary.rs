@@ -73,6 +73,27 @@ impl SensorFaultRecord {
     }
 }
 
+/// One CMG failure as `summary.json` lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CmgFailureRecord {
+    /// CMG id, 1 to 4.
+    pub cmg: usize,
+    /// The kind (`gimbal-stuck`, `gimbal-rate-bias`, `rotor-stop`).
+    pub kind: String,
+    /// Onset, s.
+    pub at: f64,
+    /// The bias (rad/s) or the spin-down time constant (s), if the kind takes one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+}
+
+impl CmgFailureRecord {
+    /// The record of a scheduled CMG failure.
+    pub fn of(f: &vip_model::cmg_failure::CmgFailure) -> Self {
+        Self { cmg: f.cmg + 1, kind: f.kind.name().to_string(), at: f.at_s, value: f.kind.value() }
+    }
+}
+
 /// `summary.json`. The field order is the key order of the file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
@@ -93,6 +114,9 @@ pub struct Summary {
     /// The scenario's sensor faults (`[[sensor_faults]]`), in file order.
     #[serde(default)]
     pub sensor_faults: Vec<SensorFaultRecord>,
+    /// The scenario's CMG failures (`[[cmg_failures]]`), in file order.
+    #[serde(default)]
+    pub cmg_failures: Vec<CmgFailureRecord>,
     /// Figures of merit (flattened).
     #[serde(flatten)]
     pub figures: Figures,
@@ -259,6 +283,7 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
             value: Some(0.5),
             duration_s: None,
         }],
+        cmg_failures: vec![CmgFailureRecord { cmg: 2, kind: "gimbal-rate-bias".into(), at: 6.0, value: Some(0.01) }],
         figures: Figures {
             stable: false,
             settling_time_s: None,

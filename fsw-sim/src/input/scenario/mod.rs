@@ -39,6 +39,10 @@
 //! kind = "bias"               # dead, frozen, bias, drift, noisy, dropout, spikes
 //! at = 30.0
 //! value = 0.05                # the kind's value; a dropout takes duration_s instead
+//! [[cmg_failures]]            # zero or more (see `cmg_failures.rs`)
+//! cmg = 2                     # CMG id, 1 to 4
+//! kind = "gimbal-stuck"       # gimbal-stuck, gimbal-rate-bias (value rad/s), rotor-stop
+//! at = 30.0                   #   (value: spin-down time constant, s, default 30)
 //! ```
 //!
 //! - `initial.attitude_error_deg` is a rotation vector about the bus axes (deg): the
@@ -49,7 +53,7 @@
 //!   target: at `slew.at` the target attitude becomes that rotation.
 //!
 //! Every key is required except `output_rate`, `[slew]`, `[fault_aware]`, `[[failures]]`,
-//! `[environment]` and `[[sensor_faults]]`; unknown
+//! `[environment]`, `[[sensor_faults]]` and `[[cmg_failures]]`; unknown
 //! keys are refused. Checks, each refused with a message naming the file, the key,
 //! the value (as written) and the reason, with the line and column when the key is in
 //! the file:
@@ -86,6 +90,7 @@
 //! Files: this one holds the validated types; `read.rs` the file schema and the
 //! checks; `error.rs` the errors.
 
+mod cmg_failures;
 mod error;
 mod read;
 mod sensor_faults;
@@ -243,6 +248,8 @@ pub struct Scenario {
     pub environment: Option<EnvironmentSettings>,
     /// Sensor faults (`[[sensor_faults]]`), in file order.
     pub sensor_faults: Vec<vip_model::sensors::SensorFault>,
+    /// CMG failures (`[[cmg_failures]]`), in file order (at most one per CMG).
+    pub cmg_failures: Vec<vip_model::cmg_failure::CmgFailure>,
     /// Where each value was written in the file, for checks after reading.
     places: Places,
 }

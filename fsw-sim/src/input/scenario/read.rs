@@ -10,6 +10,7 @@ use vip_model::VipConfig;
 use vip_model::environment::{Environment, Orbit, PeriodicTorque};
 use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 
+use super::cmg_failures::{FileCmgFailure, cmg_failures};
 use super::sensor_faults::{FileSensorFault, sensor_faults};
 use super::{
     ControllerKind, DEFAULT_OUTPUT_RATE_HZ, Disturbances, EnvironmentSettings, FaultAwareSettings, Initial, InvalidScenario, Scenario,
@@ -41,6 +42,8 @@ struct FileScenario {
     environment: Option<FileEnvironment>,
     #[serde(default)]
     sensor_faults: Vec<FileSensorFault>,
+    #[serde(default)]
+    cmg_failures: Vec<FileCmgFailure>,
 }
 
 #[derive(Deserialize)]
@@ -143,6 +146,7 @@ fn build(
     rates(doc, file, &config, output_rate_hz)?;
     let environment = file.environment.as_ref().map(|e| environment(doc, e)).transpose()?;
     let sensor_faults = sensor_faults(&file.sensor_faults, file.duration, config.n_struts(), &|p, r| doc.invalid(p, "", r))?;
+    let cmg_failures = cmg_failures(&file.cmg_failures, file.duration, config.cmg.gimbal_rate_limit_rad_s, &|p, r| doc.invalid(p, "", r))?;
     if let Some(fa) = &file.fault_aware
         && let Some(s) = config.struts.iter().find(|s| fa.dither > s.params.actuator_force_limit_n)
     {
@@ -170,6 +174,7 @@ fn build(
         fault_aware,
         environment,
         sensor_faults,
+        cmg_failures,
         places: doc.0.places(),
     })
 }
