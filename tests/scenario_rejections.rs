@@ -707,3 +707,49 @@ fn bad_sensor_faults() {
         message(&format!("bad-sensor-fault-{i}"), &with_sensor_fault(lines), parts);
     }
 }
+
+// ---------------------------------------------------------------------------
+// [[cmg_failures]]
+// ---------------------------------------------------------------------------
+
+#[test]
+fn cmg_failures_are_read() {
+    let text = format!(
+        "{}\n[[cmg_failures]]\ncmg = 2\nkind = \"gimbal-stuck\"\nat = 5.0\n\n[[cmg_failures]]\ncmg = 3\nkind = \"gimbal-rate-bias\"\nat = 2.0\nvalue = -0.02\n\n[[cmg_failures]]\ncmg = 4\nkind = \"rotor-stop\"\nat = 1.0\n",
+        nominal()
+    );
+    let path = write_scenario("cmg-failures-read", &text);
+    let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    use vip_model::cmg_failure::{CmgFailure, CmgFailureKind, DEFAULT_ROTOR_STOP_TIME_CONSTANT_S};
+    assert_eq!(
+        s.cmg_failures,
+        [
+            CmgFailure { cmg: 1, kind: CmgFailureKind::GimbalStuck, at_s: 5.0 },
+            CmgFailure { cmg: 2, kind: CmgFailureKind::GimbalRateBias { bias_rad_s: -0.02 }, at_s: 2.0 },
+            CmgFailure { cmg: 3, kind: CmgFailureKind::RotorStop { time_constant_s: DEFAULT_ROTOR_STOP_TIME_CONSTANT_S }, at_s: 1.0 },
+        ]
+    );
+}
+
+#[test]
+fn bad_cmg_failures() {
+    let cases: [(&str, &[&str]); 9] = [
+        ("cmg = 0\nkind = \"gimbal-stuck\"\nat = 1.0", &["cmg_failures[0].cmg = 0", "ids are 1 to 4"]),
+        ("cmg = 5\nkind = \"gimbal-stuck\"\nat = 1.0", &["cmg_failures[0].cmg = 5", "ids are 1 to 4"]),
+        ("cmg = 1\nkind = \"seized\"\nat = 1.0", &["cmg_failures[0].kind = \"seized\"", "unknown CMG failure kind", "rotor-stop"]),
+        ("cmg = 1\nkind = \"gimbal-stuck\"\nat = 500.0", &["cmg_failures[0].at = 500", "0 <= at <= duration"]),
+        ("cmg = 1\nkind = \"gimbal-stuck\"\nat = 1.0\nvalue = 0.1", &["cmg_failures[0].value = 0.1", "takes no value"]),
+        ("cmg = 1\nkind = \"gimbal-rate-bias\"\nat = 1.0", &["cmg_failures[0].value", "needs its bias"]),
+        ("cmg = 1\nkind = \"gimbal-rate-bias\"\nat = 1.0\nvalue = 2.0", &["cmg_failures[0].value = 2", "rate limit of 1.5"]),
+        ("cmg = 1\nkind = \"rotor-stop\"\nat = 1.0\nvalue = -3.0", &["cmg_failures[0].value = -3", "positive"]),
+        ("cmg = 1\nkind = \"rotor-stop\"\nat = 1.0\nspeed = 3.0", &["speed"]),
+    ];
+    for (i, (lines, parts)) in cases.iter().enumerate() {
+        message(&format!("bad-cmg-failure-{i}"), &format!("{}\n[[cmg_failures]]\n{lines}\n", nominal()), parts);
+    }
+    let twice = format!(
+        "{}\n[[cmg_failures]]\ncmg = 2\nkind = \"gimbal-stuck\"\nat = 1.0\n\n[[cmg_failures]]\ncmg = 2\nkind = \"rotor-stop\"\nat = 3.0\n",
+        nominal()
+    );
+    message("bad-cmg-failure-twice", &twice, &["cmg_failures[1].cmg = 2", "already has a failure"]);
+}

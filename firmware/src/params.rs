@@ -12,7 +12,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
-use vip_fsw::{CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable};
+use vip_fsw::{
+    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,
+};
 
 /// The fault-aware controller's parameters (see the module header for their source).
 pub fn params() -> FaultAwareParams<f32> {
@@ -283,6 +285,20 @@ pub fn params() -> FaultAwareParams<f32> {
                 Vector3::new(0.0, 0.0, 0.0),
                 Vector3::new(0.0, 0.0, 0.0),
             ],
+        },
+        cmg_fdi: CmgFdiParams {
+            base_period_s: 0.001,
+            gimbal_time_constant_s: 0.01,
+            window_ticks: 200,
+            persistence: 2,
+            angle_threshold_rad: 1.1218651e-5,
+            rate_threshold_rad: 1.648528e-5,
+            rate_scale_threshold: 0.004,
+            inertia_total_bus_kg_m2: Matrix3::new(977.97144, 0.0, 0.0, 0.0, 877.97144, 0.0, 0.0, 0.0, 603.6),
+            momentum_divisor: 10,
+            momentum_threshold_nms: 3.0,
+            momentum_persistence: 10,
+            momentum_reference_time_constant_s: 300.0,
         },
     }
 }

@@ -25,13 +25,15 @@
 //! (0.6 s) once the commanded motion exceeds the sensitivity.
 //!
 //! Rotor: a check every `MOMENTUM_DIVISOR` base ticks (100 Hz); threshold
-//! [`MOMENTUM_THRESHOLD_NMS`] (`0.05 h0` of a 20 N m s rotor: a time-constant-30 s
-//! spin-down crosses it 1.5 s after its onset), over a reference low-passed with
+//! [`MOMENTUM_THRESHOLD_NMS`] over a reference low-passed with
 //! [`MOMENTUM_REFERENCE_TIME_CONSTANT_S`]. The estimate's own scatter is the bus rate
 //! estimate's (`J sigma_w`, 1e-3 N m s) and the gimbal encoders' (`h0 sigma_a`,
-//! 1e-5 N m s); what the threshold has to clear is the model's: the up platform's
-//! rotation relative to the bus, the inertia, the CMG-rotor-only momentum. Measured
-//! with `tests/val_cmg_faults.rs` (largest departure in a nominal hold and a slew).
+//! 1e-5 N m s); what the threshold has to clear is the model's (the up frame taken as
+//! the bus frame, the rigid-spacecraft inertia, the CMG-rotor-only momentum):
+//! `tests/val_cmg_faults.rs` measures the largest departure at 0.27 N m s in the nominal
+//! hold and 1.47 N m s in the 5.2 deg slew of `nominal-slew.toml` (growing with the slew
+//! rate). 3 N m s is twice the slew's, `0.15 h0` of a 20 N m s rotor: a spin-down of time
+//! constant `tau_r` crosses it `-tau_r ln(0.85) = 0.16 tau_r` after its onset.
 
 use nalgebra::RealField;
 use vip_fsw::CmgFdiParams;
@@ -50,7 +52,7 @@ pub const UNIT_SIGMAS: f64 = 4.0;
 /// Base ticks between rotor checks.
 pub const MOMENTUM_DIVISOR: u16 = 10;
 /// Momentum departure taken as a rotor loss, N m s.
-pub const MOMENTUM_THRESHOLD_NMS: f64 = 1.0;
+pub const MOMENTUM_THRESHOLD_NMS: f64 = 3.0;
 /// Rotor checks in a row naming the same CMG (0.1 s at 100 Hz).
 pub const MOMENTUM_PERSISTENCE: u16 = 10;
 /// Time constant of the momentum reference, s.
