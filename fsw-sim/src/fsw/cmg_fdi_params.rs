@@ -16,9 +16,9 @@
 //! Gaussian tail 2.0e-9; the rounding error is bounded, so this overstates it) *and* the
 //! rate sensor's passes its bound with the same sign (its unit bias and scale factor are
 //! within 4 sigma with probability 1 - 6e-5), in `PERSISTENCE` windows in a row: with
-//! 4 CMGs and 5 windows/s, under 4e-8 false alarms an hour from the encoder test alone
-//! for one window (`4 * 18000 * 2e-9 * 0.5`, the sign), and the square of that with two
-//! windows in a row. With the reference sensors (`n_a` 1 urad, `q_a` 3.0 urad, `n_r`
+//! 4 CMGs and 5 windows/s, at most 7e-5 flagged windows an hour from the encoder test
+//! alone (`4 * 18000 * 2e-9 * 0.5`, the sign), and with two windows in a row on one CMG
+//! `4 * 18000 * (1e-9)^2`, below 1e-12 an hour. With the reference sensors (`n_a` 1 urad, `q_a` 3.0 urad, `n_r`
 //! 1e-4 rad/s, `b_r` 1e-5 rad/s, `s_r` 1000 ppm) and `N = 200` at 1 kHz: 11.2 urad
 //! (a rate bias of 5.6e-5 rad/s is the smallest seen), rate 8.5 + 8.0 = 16.5 urad and
 //! 0.4 % of the motion. Latency after the onset: at most `PERSISTENCE + 1` windows
@@ -31,7 +31,7 @@
 //! 1e-5 N m s); what the threshold has to clear is the model's (the up frame taken as
 //! the bus frame, the rigid-spacecraft inertia, the CMG-rotor-only momentum):
 //! `tests/val_cmg_faults.rs` measures the largest departure at 0.27 N m s in the nominal
-//! hold and 1.47 N m s in the 5.2 deg slew of `nominal-slew.toml` (growing with the slew
+//! hold and 1.48 N m s in the 5.2 deg slew of `nominal-slew.toml` (growing with the slew
 //! rate). 3 N m s is twice the slew's, `0.15 h0` of a 20 N m s rotor: a spin-down of time
 //! constant `tau_r` crosses it `-tau_r ln(0.85) = 0.16 tau_r` after its onset.
 
