@@ -470,8 +470,7 @@ mod tests {
         let mut rng = crate::test_support::Lcg::new(7);
         let onset = 500u64;
         for k in 0..3000u64 {
-            let mut frame = SensorFrame::<T>::default();
-            frame.tick = k;
+            let mut frame = SensorFrame::<T> { tick: k, ..SensorFrame::default() };
             for (j, (a, r)) in state.iter().enumerate() {
                 frame.gimbal_angle_rad[j] = c(*a + 1e-6 * noise * rng.gaussian());
                 frame.gimbal_rate_rad_s[j] = c(*r + 1e-4 * noise * rng.gaussian());
@@ -543,9 +542,7 @@ mod tests {
             let lost = if k >= 200 { 0.05 * (k - 200) as f64 } else { 0.0 };
             // The momentum the rotor lost is in the bodies: J w = lost s_2 (bus frame).
             let w = j_bus.try_inverse().unwrap() * (s[2] * c::<T>(lost));
-            let mut frame = SensorFrame::<T>::default();
-            frame.tick = k;
-            frame.gimbal_angle_rad = angles.map(c);
+            let frame = SensorFrame::<T> { tick: k, gimbal_angle_rad: angles.map(c), ..SensorFrame::default() };
             m.step(&frame, &[T::zero(); 4], Some((q, w)), &steering, &mut log);
             if k < 200 {
                 assert_eq!(m.findings(), [None; 4]);
