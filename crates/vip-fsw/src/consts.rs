@@ -87,8 +87,9 @@ pub const SUGGESTED_SR_LAMBDA0: f64 = 0.01;
 pub const SUGGESTED_SR_MU: f64 = 10.0;
 
 /// Longest window of the strut FDI's tests, base ticks (the residual window, the
-/// isolation window and the debounce count must fit it). Sizes the per-strut history.
-pub const FDI_MAX_WINDOW: usize = 32;
+/// isolation window, the held-strut fit and the debounce count must fit it). Sizes the
+/// per-strut history, which the firmware keeps on its stack.
+pub const FDI_MAX_WINDOW: usize = 16;
 /// Samples of the strut FDI's local line fit to the length encoder (the smoothed
 /// length and its rate at the centre sample; odd, so there is a centre sample). Five
 /// cut the rate noise of a plain difference by `sqrt(2) / sqrt(1 / 10) = 4.5` at a

@@ -256,6 +256,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
                 }
                 let strut = u8::try_from(i + 1).unwrap_or(NO_STRUT);
                 self.log.push(Event::new(tick, Severity::Critical, EventCode::AxisLost, strut, [g.lost_axis.x, g.lost_axis.y]));
+                self.sensors.stop_comparison();
             }
         }
         if changed && self.mode != Mode::Degraded {

@@ -283,6 +283,9 @@ pub struct GyroFdi<T> {
     /// they give (bus frame, rad/s; zero until two samples).
     lengths: Option<(u64, [T; MAX_STRUTS])>,
     relative_rate: Vector3<T>,
+    /// The gyro comparison is off: the platform is a mechanism (a fractured strut), so
+    /// the up gyro no longer reads the bus rate plus a bounded relative rate.
+    comparison_off: bool,
     telemetry: GyroFdiTelemetry<T>,
 }
 
@@ -319,6 +322,7 @@ impl<T: RealField + Copy> GyroFdi<T> {
             last_torque: Vector3::zeros(),
             lengths: None,
             relative_rate: Vector3::zeros(),
+            comparison_off: false,
             telemetry: GyroFdiTelemetry::default(),
         }
     }
@@ -426,8 +430,22 @@ impl<T: RealField + Copy> GyroFdi<T> {
         self.arbitrate(frame, diff, log);
     }
 
+    /// Turns the gyro comparison and any arbitration in progress off for good: a
+    /// fractured strut leaves the up platform a mechanism that turns freely about its
+    /// lost axis relative to the bus, so the two gyros disagree by the platform's drift
+    /// and the comparison's premise (stiff struts) is gone. The flatline tests stay.
+    pub fn stop_comparison(&mut self) {
+        self.comparison_off = true;
+        self.window = Window::new();
+        self.arbitration = None;
+        self.over = 0;
+    }
+
     /// The comparison window (module docs, **Gyro comparison**).
     fn compare(&mut self, tick: u64, diff: Option<Vector3<T>>) {
+        if self.comparison_off {
+            return;
+        }
         let w = &mut self.window;
         let start = *w.start_tick.get_or_insert(tick);
         if start == tick {

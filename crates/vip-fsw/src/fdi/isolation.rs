@@ -66,6 +66,8 @@ pub(crate) struct Isolation<T> {
     pub(crate) sum_x2: T,
     /// `sum (r - u)^2 / sigma_j^2` (each sample's own variance).
     sum_a2: T,
+    /// `sum r^2 / sigma_j^2`: the healthy law's statistic under the same variances.
+    sum_h2: T,
     /// Weighted residual sums about `ref_r`: `sum 1/v_j`, `sum x/v_j`, `sum x^2/v_j`
     /// (`x = r - ref_r`, `v_j` the sensors' and the fit's variance of sample `j`), and
     /// `sum v_j` (their mean).
@@ -92,6 +94,7 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_x: z,
             sum_x2: z,
             sum_a2: z,
+            sum_h2: z,
             sum_w: z,
             sum_wr: z,
             sum_wr2: z,
@@ -118,6 +121,7 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x2 += x * x;
         let a = res.r - res.u;
         self.sum_a2 += a * a * res.we;
+        self.sum_h2 += res.r * res.r * res.we;
         let r = res.r - self.ref_r;
         if res.w > T::zero() {
             self.sum_w += res.w;
@@ -171,11 +175,23 @@ fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WIN
     // (a lost sample is left out; the line's phase keeps time).
     let (mut xtx, mut xtr, mut rtr) = (Matrix4::<T>::zeros(), Vector4::<T>::zeros(), T::zero());
     let (r0, t0) = res.newest(n).next().map_or((T::zero(), 0), |s| (s.r, s.tick));
+    // The line's phasor, turned by `w` per tick (two sines per call, not two per sample:
+    // the firmware's f32 sine costs a few hundred instructions).
+    let (cw, sw) = (w.cos(), w.sin());
+    let (mut pc, mut ps, mut at) = (T::one(), T::zero(), t0);
     for s in res.newest(n) {
-        // The span is a few windows at most, exact in f32.
-        let phase = w * c::<T>(s.tick.saturating_sub(t0) as f64);
-        let x =
-            if line { Vector4::new(T::one(), s.u, phase.cos(), phase.sin()) } else { Vector4::new(T::one(), s.u, T::zero(), T::zero()) };
+        let step = s.tick.saturating_sub(at);
+        if step > MAX_PHASOR_STEPS {
+            // A long gap: anew from the phase (the span is a few windows, exact in f32).
+            let phase = w * c::<T>(s.tick.saturating_sub(t0) as f64);
+            (pc, ps) = (phase.cos(), phase.sin());
+        } else {
+            for _ in 0..step {
+                (pc, ps) = (pc * cw - ps * sw, ps * cw + pc * sw);
+            }
+        }
+        at = s.tick;
+        let x = if line { Vector4::new(T::one(), s.u, pc, ps) } else { Vector4::new(T::one(), s.u, T::zero(), T::zero()) };
         let r = s.r - r0;
         xtx += x * x.transpose();
         xtr += x * r;
@@ -212,6 +228,9 @@ fn held_signature<T: RealField + Copy>(res: &Ring<ResidualSample<T>, FDI_MAX_WIN
     let f = (rss_reduced - rss) / (c::<T>(2.0) * s2);
     Held { line: f > ip.held_line_threshold, dither }
 }
+
+/// Ticks the line's phasor is turned step by step; beyond, it is computed anew.
+const MAX_PHASOR_STEPS: u64 = 16;
 
 /// Which of the held-strut signature's two tests passed.
 #[derive(Debug, Clone, Copy, Default)]
@@ -352,7 +371,10 @@ pub(crate) fn decide<T: RealField + Copy>(
     if frozen && (platform_moves || held.line) {
         return Outcome::Strut(FaultKind::Stuck, T::zero());
     }
-    if passive_stat < ip.passive_law_threshold {
+    // The passive law fits and the healthy one does not, under the same variances: with
+    // the law's tolerance large (a manoeuvre stretches the struts) both fit, and nothing
+    // is concluded from it.
+    if passive_stat < ip.passive_law_threshold && iso.sum_h2 > ip.passive_law_threshold {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
     if frozen && held.dither {

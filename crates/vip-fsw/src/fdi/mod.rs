@@ -489,8 +489,9 @@ impl<T: RealField + Copy> StrutFdi<T> {
             self.sensor_fault(i, tick, kind, v, log);
             // A reading of exactly zero out of range is a dead sensor (latched); any other
             // invalid reading is reported once per episode and recovers when valid again.
+            // A failed strut's readings are not judged (a fractured one roams its stroke).
             let dead = kind == SensorFaultKind::LengthOutOfRange && l == T::zero();
-            if let Some(m) = self.monitors.get_mut(i).filter(|m| first && !m.sensor_out()) {
+            if let Some(m) = self.monitors.get_mut(i).filter(|m| first && !m.sensor_out() && !m.latched()) {
                 let e = if dead {
                     Self::sensor_finding(m, sensor, SensorFinding::Dead, v, tick)
                 } else {
