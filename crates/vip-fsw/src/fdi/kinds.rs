@@ -173,7 +173,7 @@ impl<T: RealField + Copy> Default for StrutReport<T> {
 /// Frame-level counters (saturating).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FdiTelemetry {
-    /// Calls of [`StrutFdi::step`].
+    /// Calls of [`StrutFdi::step`](super::StrutFdi::step).
     pub frames: u64,
     /// Fresh strut samples processed.
     pub samples: u64,

@@ -35,7 +35,7 @@ impl<T: RealField + Copy> Default for StrutFdiParams<T> {
     }
 }
 
-/// The dither through the strut actuators (see the [module docs](self)).
+/// The dither through the strut actuators (see the [module docs](super)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DitherParams<T> {
     /// Amplitude `A`, N (0: no dither).
@@ -182,7 +182,7 @@ pub struct FdiParams<T> {
     /// `|f|` beyond this is a sensor fault, N.
     pub force_range_max_n: T,
     /// The known dither through the strut actuators that makes the failures
-    /// observable (amplitude N, period base ticks; see the [module docs](self)).
+    /// observable (amplitude N, period base ticks; see the [module docs](super)).
     pub dither: DitherParams<T>,
     /// The modulated preload (zeros: none).
     pub preload: PreloadParams<T>,
@@ -315,7 +315,7 @@ impl<T: RealField + Copy> FdiParams<T> {
     }
 
     /// Sets the four thresholds from the windows, `tail_exponent` and
-    /// `correlation_inflation` (equations in the [module docs](self)).
+    /// `correlation_inflation` (equations in the [module docs](super)).
     pub fn derive_thresholds(&mut self) {
         let (x, a) = (self.tail_exponent, self.correlation_inflation);
         let k = self.isolation_window_ticks;
