@@ -43,6 +43,11 @@ fn fuzz<T: RealField + Copy>(seed: u64, steps: u64) {
     let mut tick = 0u64;
     let c = |x: f64| nalgebra::convert::<f64, T>(x);
     let limit = cfg.cmg.gimbal_rate_limit_rad_s * (1.0 + 1e-6);
+    // The strut commands are the monitor's excitation only: the dither plus the heave
+    // preload at its deepest, `|p_i| (1 + depth)` (fsw-sim's fdi_params).
+    let pre64 = fsw_sim::fsw::fdi_params::fdi_params::<f64>(&cfg, dither).preload;
+    let preload_max = pre64.pattern_n.iter().fold(0.0f64, |m, x| m.max(x.abs())) * (1.0 + pre64.depth);
+    let strut_limit = (dither + preload_max) * (1.0 + 1e-6);
     for _ in 0..steps {
         tick = match rng.next() % 20 {
             0 => tick,                         // repeated
@@ -78,7 +83,7 @@ fn fuzz<T: RealField + Copy>(seed: u64, steps: u64) {
         }
         for u in cmd.strut_force_cmd_n {
             let u: f64 = nalgebra::try_convert(u).unwrap_or(f64::NAN);
-            assert!(u.abs() <= dither * (1.0 + 1e-6), "seed {seed}: strut force {u}");
+            assert!(u.abs() <= strut_limit, "seed {seed}: strut force {u} (limit {strut_limit})");
         }
     }
 }

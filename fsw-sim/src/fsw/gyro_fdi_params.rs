@@ -140,10 +140,10 @@ mod tests {
 
     /// The reference gyro: sigma_w = 1e-6 sqrt(1000) = 3.16e-5 rad/s, one quantum 1e-8 rad
     /// per 1 ms = 1e-5 rad/s: p = 1e-5 / (3.545 x 3.16e-5) = 0.0892, ln p = -2.417;
-    /// ln(1e-6 / 3.6e6) = -29.9: n = ceil(29.9 / 7.25) = 5.
+    /// ln(1e-6 / 3.6e6) = -28.91: n = ceil(28.91 / 7.25) = ceil(3.99) = 4.
     #[test]
     fn flatline_count_by_hand() {
-        assert_eq!(flatline_samples(1e-6 * 1000f64.sqrt(), 1000.0, 1e-8), 5);
+        assert_eq!(flatline_samples(1e-6 * 1000f64.sqrt(), 1000.0, 1e-8), 4);
         assert_eq!(flatline_samples(0.0, 1000.0, 1e-8), 0);
         assert_eq!(flatline_samples(1e-6, 1000.0, 1e-8), 0, "a quantum of 3 sigma repeats: off");
         assert_eq!(flatline_samples(1e-4, 1000.0, 0.0), 3);
