@@ -591,7 +591,10 @@ impl<T: RealField + Copy> StrutFdi<T> {
             }
             let tripped = exceed == Some(true);
             // A load cell's spike: one residual term beyond the whole window's threshold.
-            let spike = newest.iter().flatten().any(|r| r.q > p.energy_threshold) && !tripped;
+            // Only against a full, otherwise quiet window: a failure present from the first
+            // samples (or since a restart) is large on every sample, not a spike.
+            let full = m.res.buf.len() >= p.residual_window_ticks;
+            let spike = full && exceed == Some(false) && newest.iter().flatten().any(|r| r.q > p.energy_threshold);
             if spike && ip.spike_count > 0 && m.report.decision == StrutDecision::Healthy {
                 if m.spikes == 0 || tick.saturating_sub(m.spike_first_tick) > u64::from(ip.slow_window_ticks) {
                     m.spikes = 0;
