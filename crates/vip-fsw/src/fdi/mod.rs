@@ -134,9 +134,6 @@ mod kinds;
 mod params;
 mod window;
 
-#[cfg(test)]
-mod gap_tests;
-
 use nalgebra::RealField;
 
 pub use kinds::{FaultKind, FdiTelemetry, SensorFaultKind, StrutDecision, StrutReport};
@@ -674,6 +671,9 @@ impl<T: RealField + Copy> StrutFdi<T> {
 
 #[cfg(test)]
 mod tests {
+    /// The FDI across lost frames.
+    mod gaps;
+
     use super::*;
     use crate::consts::EVENT_LOG_CAPACITY;
 
@@ -692,7 +692,7 @@ mod tests {
     }
 
     /// Deterministic standard normals (xorshift + Box-Muller), for the noise.
-    struct Noise(u64);
+    pub(super) struct Noise(pub(super) u64);
     impl Noise {
         fn uniform(&mut self) -> f64 {
             self.0 ^= self.0 << 13;

@@ -20,21 +20,6 @@ fn params<T: RealField + Copy>() -> FdiParams<T> {
     p
 }
 
-/// Deterministic standard normals (xorshift + Box-Muller).
-struct Noise(u64);
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (a, b) = (self.uniform(), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
-    }
-}
-
 /// Struts obeying the law with a small sway, plus the sensor noise; strut index 2's load
 /// cell reads noise only from `fracture` on.
 fn frame<T: RealField + Copy>(tick: u64, u: &[T; MAX_STRUTS], fracture: Option<u64>, noise: &mut Noise) -> SensorFrame<T> {
