@@ -211,7 +211,7 @@ impl fmt::Display for EventText<'_> {
             }
             EventCode::SensorRecovered => Ok(()),
             EventCode::ModeChange => write!(f, ": mode {b} -> {a}"),
-            EventCode::AxisLost => write!(f, ": axis {a}"),
+            EventCode::AxisLost => write!(f, ": axis x {a:.3}, y {b:.3} (bus frame; z in the telemetry)"),
             EventCode::Overrun => write!(f, ": {a} ticks missed"),
             EventCode::EstimatorRejected => match code(a) {
                 1 => write!(f, ": gyro implausible, reading {b} rad/s"),

@@ -3,7 +3,8 @@
 //!
 //! ```text
 //!   timeseries  timeseries.csv: the columns (defined once), the writer (a RowSink), the reader
-//!   run_dir     a scenario run into a directory: timeseries.csv + summary.json; the check
+//!   run_dir     a scenario run into a directory: timeseries.csv, events.csv, summary.json; the check
+//!   events      events.csv: every event of the flight software, its numbers and its text
 //!   plot        LinePlot and Series: axes, ticks, legend, the embedded font; .png + .svg
 //!   figures     the figures of one run and the overlays of a comparison, by column
 //!   rows        the summary quantities the tables show: label, unit, text
@@ -14,6 +15,7 @@
 
 pub mod allan;
 pub mod compare;
+pub mod events;
 pub mod figures;
 pub mod plot;
 pub mod report;

@@ -1,7 +1,7 @@
 //! The report of one run, written as Markdown with PNG/SVG figures:
 //!
 //! ```text
-//!   run dir:  timeseries.csv + summary.json   (written by `fsw-sim run`, output::run_dir)
+//!   run dir:  timeseries.csv + events.csv + summary.json   (written by `fsw-sim run`, output::run_dir)
 //!   write_report(dir)  -> dir/report.md, dir/{attitude,rate,disturbance,struts}.{png,svg}
 //! ```
 //!
@@ -51,7 +51,9 @@ pub fn write_report(dir: &Path) -> Result<()> {
             Err(why) => not_drawn.push((figure, why.to_string())),
         }
     }
-    let md = markdown(&summary, &ts, &not_drawn);
+    let events = crate::output::events::read_texts(dir)?;
+    let mut md = markdown(&summary, &ts, &not_drawn);
+    events_section(&mut md, &summary, events.as_deref());
     let path = dir.join(REPORT_FILE);
     fs::write(&path, md).with_context(|| format!("cannot write {}", path.display()))
 }
@@ -95,6 +97,29 @@ fn markdown(summary: &Summary, ts: &Timeseries, not_drawn: &[(RunFigure, String)
     }
     let _ = writeln!(md, "Source: `{TIMESERIES_FILE}`, `{SUMMARY_FILE}` in this directory.");
     md
+}
+
+/// Most warning and critical events the section lists (the rest are in `events.csv`).
+const EVENTS_LISTED: usize = 30;
+
+/// The flight software's events: how many, and the warning and critical ones as text.
+fn events_section(md: &mut String, s: &Summary, events: Option<&[(String, String)]>) {
+    let Some(events) = events else { return };
+    let _ = writeln!(md, "\n## Events\n");
+    let lost = if s.events_lost > 0 { format!(", {} lost to a full telemetry message", s.events_lost) } else { String::new() };
+    let _ = writeln!(md, "{} events reported{lost} (all of them in `events.csv`).", events.len());
+    let notable: Vec<&(String, String)> = events.iter().filter(|(sev, _)| sev != "info").collect();
+    if notable.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\nWarnings and critical events{}:\n",
+        if notable.len() > EVENTS_LISTED { format!(" (the first {EVENTS_LISTED})") } else { String::new() }
+    );
+    for (_, text) in notable.iter().take(EVENTS_LISTED) {
+        let _ = writeln!(md, "- {text}");
+    }
 }
 
 /// What the flight software saw of the failures: detections, false alarms, end-stop

@@ -1,5 +1,5 @@
 //! A run directory: a scenario run into it (`timeseries.csv` through the
-//! [`TimeseriesWriter`], then `summary.json`), and the check that one holds both files
+//! [`TimeseriesWriter`], then `events.csv` and `summary.json`), and the check that one holds both files
 //! before a report or a comparison reads them.
 
 use std::path::Path;
@@ -7,6 +7,7 @@ use std::path::Path;
 use anyhow::{Result, bail};
 
 use crate::link::{FswLink, InProcess};
+use crate::output::events;
 use crate::output::timeseries::{TIMESERIES_FILE, TimeseriesWriter};
 use crate::run::summary::SUMMARY_FILE;
 use crate::run::{self, Prepared, RunResult};
@@ -18,11 +19,12 @@ pub fn run(prepared: &Prepared, dir: &Path, progress: impl FnMut(f64)) -> Result
 }
 
 /// Runs the scenario of `prepared` with the flight software behind `fsw`, writing `dir/timeseries.csv` as it
-/// goes and `dir/summary.json` at the end. A run that stopped early still writes both,
+/// goes, and `dir/events.csv` and `dir/summary.json` at the end. A run that stopped early still writes both,
 /// the summary marked `"complete": false`; the caller adds plots and the report.
 pub fn run_with(prepared: &Prepared, dir: &Path, fsw: &mut dyn FswLink, progress: impl FnMut(f64)) -> Result<RunResult> {
     let mut rows = TimeseriesWriter::new(dir);
     let result = run::run_with(prepared, Some(&mut rows), fsw, progress)?;
+    events::write(dir, &result.events, prepared.scenario().config.controller.fdi_rate_hz)?;
     result.summary.write(dir)?;
     Ok(result)
 }

@@ -159,6 +159,8 @@ pub fn initial_state(reference: &PlantState, error_deg: [f64; 3], rate_deg_s: [f
 pub struct RunResult {
     /// The summary.
     pub summary: Summary,
+    /// Every event the flight software reported, in the order its telemetry carried them.
+    pub events: Vec<vip_msgs::EventEntry>,
 }
 
 /// Runs the scenario of `prepared` in one process, handing its rows to `rows` if given
@@ -190,7 +192,10 @@ pub fn run_with(
     if let Some(r) = rows {
         r.end()?;
     }
-    Ok(RunResult { summary: lp.finish(error, fsw, started) })
+    let events = std::mem::take(&mut lp.events);
+    let mut summary = lp.finish(error, fsw, started);
+    summary.events_reported = events.len();
+    Ok(RunResult { summary, events })
 }
 
 /// The plant side of a run from its set-up to its summary: what the loop carries from
@@ -205,6 +210,10 @@ struct Loop<'a> {
     sensors: SensorSuite,
     metrics: Metrics,
     faults: FaultTracker,
+    /// The flight software's events as its telemetry reported them (`events.csv`).
+    events: Vec<vip_msgs::EventEntry>,
+    /// Events the flight software could not fit into its telemetry.
+    events_lost: u64,
     /// Joint-limit and clearance contacts.
     contacts: contacts::ContactTracker,
     /// Plant steps per base tick.
@@ -272,6 +281,8 @@ impl<'a> Loop<'a> {
             faults: FaultTracker::new(&scn.failures, prepared.mechanisms(), scn.duration_s, 1.0 / base_hz)
                 .with_sensor_faults(scn.sensor_faults.iter().map(|f| (f.sensor.to_string(), f.at_s)).collect())
                 .with_cmg_failures(scn.cmg_failures.iter().map(|f| (u8::try_from(f.cmg + 1).unwrap_or(u8::MAX), f.at_s)).collect()),
+            events: Vec::new(),
+            events_lost: 0,
             contacts,
             per_tick,
             // Rows are written at base ticks: the output rate is capped at the monitor rate.
@@ -362,6 +373,8 @@ impl<'a> Loop<'a> {
         self.strut_cmd = cmd.strut_force_cmd_n;
         if let Some(tm) = fsw.telemetry() {
             self.faults.telemetry(t, tm);
+            self.events.extend_from_slice(tm.events());
+            self.events_lost += u64::from(tm.events_lost);
         }
         let s = self.plant.state();
         let err_deg = (self.target.inverse() * s.bus.unit_attitude()).scaled_axis().map(f64::to_degrees);
@@ -503,6 +516,8 @@ impl<'a> Loop<'a> {
             realtime: fsw.realtime_summary(),
             environment: scn.environment.as_ref().map(summary::EnvironmentRecord::of),
             contacts: self.contacts.finish(),
+            events_reported: 0,
+            events_lost: self.events_lost,
         }
     }
 }

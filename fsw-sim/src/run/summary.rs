@@ -145,6 +145,12 @@ pub struct Summary {
     /// Joint-limit and clearance contacts: only for configurations that model them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts: Option<crate::run::contacts::ContactFigures>,
+    /// Events the flight software reported (each a line of `events.csv`).
+    #[serde(default)]
+    pub events_reported: usize,
+    /// Events the flight software could not fit into its telemetry (lost to the ground).
+    #[serde(default)]
+    pub events_lost: u64,
 }
 
 /// The environment as the summary records it: the orbit (rate and period, and the
@@ -317,6 +323,8 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
         realtime: None,
         environment: None,
         contacts: None,
+        events_reported: 0,
+        events_lost: 0,
     }
 }
 
