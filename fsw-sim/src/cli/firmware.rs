@@ -1,5 +1,5 @@
 //! The commands for an onboard build: `param-table` (the fault-aware controller's `f32`
-//! parameters as Rust source) and `record` (the stream the Cortex-M4F firmware checks
+//! parameters as Rust source), `dictionary` (the ground dictionary as JSON) and `record` (the stream the Cortex-M4F firmware checks
 //! itself against: a fault-aware scenario's closed loop with the in-process `f64`
 //! controller, recorded by the [`Recorder`] wrapper; the format is `vip_msgs::stream`).
 
@@ -24,6 +24,23 @@ pub struct RecordArgs {
     /// Output file.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Arguments of `fsw-sim dictionary`.
+#[derive(Debug, Clone, Args)]
+pub struct DictionaryArgs {
+    /// Output file (default: standard output); the committed one is docs/dictionary.json.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `fsw-sim dictionary`: the messages, events and enumerations as JSON for ground tools.
+pub fn dictionary(a: &DictionaryArgs) -> anyhow::Result<()> {
+    let text = crate::fsw::dictionary::json();
+    match &a.out {
+        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display())),
+        None => std::io::stdout().write_all(text.as_bytes()).context("writing the dictionary"),
+    }
 }
 
 /// Arguments of `fsw-sim param-table`.

@@ -8,7 +8,7 @@
 //!   run.rs        run, compare, bench, failure-table
 //!   sil.rs        sil, node, handshake (software in the loop over iceoryx2)
 //!   sil_bench.rs  sil-bench (the link's speed)
-//!   firmware.rs   param-table, record (for the onboard build and its check)
+//!   firmware.rs   param-table, dictionary, record (for the onboard build, its ground, its check)
 //!   sensors.rs    allan (the Allan deviation of a simulated gyro)
 //!   campaign.rs   campaign run, submit, status, merge, report, rerun, bench (Monte Carlo)
 //! ```
@@ -73,6 +73,9 @@ pub enum Command {
     /// Writes the fault-aware controller's f32 parameters of a configuration as Rust
     /// source (`pub fn params()`), for an onboard build without a configuration reader.
     ParamTable(firmware::ParamTableArgs),
+    /// The ground dictionary (wire messages, events with their ids, enumerations) as
+    /// JSON, generated from the code (committed as docs/dictionary.json).
+    Dictionary(firmware::DictionaryArgs),
     /// Runs a fault-aware scenario and records, per base tick, the sensor frame (f32)
     /// and the f64 controller's command: the stream the firmware checks itself against.
     Record(firmware::RecordArgs),
@@ -100,6 +103,7 @@ pub fn execute(cli: &Cli) -> anyhow::Result<()> {
         Command::Handshake(a) => sil::handshake_command(a),
         Command::SilBench(a) => sil_bench::bench_command(a),
         Command::ParamTable(a) => firmware::param_table(a),
+        Command::Dictionary(a) => firmware::dictionary(a),
         Command::Record(a) => firmware::record(a),
         Command::Allan(a) => sensors::allan_command(a),
         Command::Campaign(a) => campaign::campaign(a),
