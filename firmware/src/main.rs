@@ -19,15 +19,17 @@
 #![deny(unsafe_code)]
 
 mod cycles;
+#[cfg(feature = "panic-never")]
+mod panic_never;
 mod params;
 mod stack;
 mod stream;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
-#[cfg(feature = "panic-halt")]
+#[cfg(all(feature = "panic-halt", not(feature = "panic-never")))]
 use panic_halt as _;
-#[cfg(not(feature = "panic-halt"))]
+#[cfg(not(any(feature = "panic-halt", feature = "panic-never")))]
 use panic_semihosting as _;
 use vip_fsw::consts::EVENT_LOG_CAPACITY;
 use vip_fsw::events::Event;
@@ -82,6 +84,8 @@ fn main() -> ! {
 fn run() -> bool {
     let Some(cp) = cortex_m::Peripherals::take() else { return false };
     let clock = Clock::start(cp.SYST);
+    #[cfg(feature = "panic-control")]
+    say!("control {}", panic_never::control());
     say!("controller {} bytes", core::mem::size_of::<Fsw>());
     // Calibration: two readings with nothing between.
     let t0 = clock.now();

@@ -287,7 +287,9 @@ impl<T: RealField + Copy> BaselineController<T> {
         let omega_up = self.omega_up_rad_s.unwrap_or(omega_bus);
         let (sb, su, n) = &mut self.rate_sums;
         // A gap of `elapsed` ticks held the same rate; the first frame counts once.
-        let weight = elapsed.clamp(1, self.divisor);
+        // `clamp(1, divisor)` without its `min <= max` assertion (a panic path the
+        // optimiser cannot remove, though `new` makes the divisor at least 1).
+        let weight = elapsed.min(self.divisor).max(1);
         *sb += omega_bus * nalgebra::convert::<f64, T>(weight as f64);
         *su += omega_up * nalgebra::convert::<f64, T>(weight as f64);
         *n = n.saturating_add(weight);
