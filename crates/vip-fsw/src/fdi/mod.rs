@@ -185,6 +185,7 @@ pub(crate) struct Monitor<T> {
 }
 
 impl<T: RealField + Copy> Monitor<T> {
+    #[inline(always)]
     fn new() -> Self {
         Self {
             raw: Ring::new(RawSample::zero()),
@@ -204,6 +205,15 @@ impl<T: RealField + Copy> Monitor<T> {
             flat_f: 0,
             flat_l: 0,
         }
+    }
+
+    /// One monitor per strut slot, written element by element as an array expression
+    /// (not `core::array::from_fn`, which assembles the 12 KB array on its own stack
+    /// frame and copies it: a stack peak the firmware's construction cannot afford).
+    #[inline(always)]
+    fn array() -> [Self; MAX_STRUTS] {
+        const _: () = assert!(MAX_STRUTS == 8, "Monitor::array lists MAX_STRUTS monitors");
+        [Self::new(), Self::new(), Self::new(), Self::new(), Self::new(), Self::new(), Self::new(), Self::new()]
     }
 
     fn restart_windows(&mut self) {
@@ -276,7 +286,10 @@ impl<T: RealField + Copy> StrutFdi<T> {
         Ok(Self::new_validated(params))
     }
 
-    /// [`StrutFdi::new`] for parameters already validated.
+    /// [`StrutFdi::new`] for parameters already validated. Always inlined, so that
+    /// the monitors are written straight into the caller's result (out of line, its
+    /// frame held a whole copy of them: 12 KB of the firmware's stack).
+    #[inline(always)]
     pub(crate) fn new_validated(params: &FdiParams<T>) -> Self {
         Self {
             params: *params,
@@ -287,7 +300,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 ResidualNoise::new(&sp, sigma_l, params.force_noise_n, params.sample_rate_hz, dk, dc, params.scale_error)
             }),
             sigma_l: core::array::from_fn(|i| params.effective_length_sigma_m(i)),
-            monitors: core::array::from_fn(|_| Monitor::new()),
+            monitors: Monitor::array(),
             dither_table: usize::try_from(params.dither.period_ticks)
                 .is_ok_and(|p| p <= DITHER_TABLE_TICKS)
                 .then(|| core::array::from_fn(|k| params.dither_command(u64::try_from(k).unwrap_or(0)))),
