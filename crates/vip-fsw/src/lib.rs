@@ -51,6 +51,7 @@ pub mod sensor_ref;
 pub mod steering;
 #[cfg(test)]
 mod test_support;
+mod trig;
 
 pub use cmg_fdi::{CmgFdi, CmgFdiParamError, CmgFdiParams, CmgFdiTelemetry};
 pub use controller::{AttitudeContext, BaselineController, ControllerTelemetry, PdGains};

@@ -176,9 +176,9 @@ impl<T: RealField + Copy> CmgSteering<T> {
     pub fn spin_axes(&self, angles_rad: &[T; NUM_CMGS]) -> [Vector3<T>; NUM_CMGS] {
         let mut s = [Vector3::zeros(); NUM_CMGS];
         for (((out, s0), gxs0), d) in s.iter_mut().zip(self.s0.iter()).zip(self.gxs0.iter()).zip(angles_rad.iter()) {
-            // One call for both: on an FPU without double precision, `sinf`/`cosf`
-            // evaluate their kernels in soft-float `f64`, a thousand instructions each.
-            let (sin, cos) = d.sin_cos();
+            // In f32 without libm's soft-float f64 kernels, about 2 000 instructions
+            // per angle on the Cortex-M4F (`trig`); in f64 the same as `d.sin_cos()`.
+            let (sin, cos) = crate::trig::sin_cos(*d);
             *out = s0 * cos + gxs0 * sin;
         }
         s

@@ -353,7 +353,9 @@ impl<T: RealField + Copy> FdiParams<T> {
             return u;
         }
         let k = tick.checked_rem(period).unwrap_or(0);
-        let m = T::one() + p.depth * (T::two_pi() * c::<T>(k as f64) / c::<T>(period as f64)).sin();
+        // `trig::sin`: in f64 the float type's own sine; in f32 without libm's
+        // soft-float f64 kernel (about 1 000 instructions a call on the Cortex-M4F).
+        let m = T::one() + p.depth * crate::trig::sin(T::two_pi() * c::<T>(k as f64) / c::<T>(period as f64));
         for x in u.iter_mut() {
             *x *= m;
         }
