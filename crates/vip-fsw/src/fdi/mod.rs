@@ -129,6 +129,8 @@
 //! previous tick (in a loop that applies the command from the frame's own instant, that
 //! command).
 
+#[cfg(test)]
+mod footprint;
 mod isolation;
 mod kinds;
 mod params;
