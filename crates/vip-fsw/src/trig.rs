@@ -58,15 +58,15 @@ pub(crate) fn sin<T: RealField + Copy>(x: T) -> T {
 
 /// `(sin x, cos x)` in single precision, `None` outside `|x| < 8192` (and for NaN).
 pub(crate) fn sin_cos_f32(x: f32) -> Option<(f32, f32)> {
-    // `!(a < b)` is also true for NaN.
-    if !(x.abs() < REDUCTION_LIMIT) {
+    if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
         return None;
     }
     const FOUR_OVER_PI: f32 = 1.273_239_5;
-    // pi/4 = P1 + P2 + P3; P1 and P2 have few significant bits.
+    // pi/4 = P1 + P2 + P3; P1 and P2 have few significant bits (P2 is exactly
+    // 2.4187564849853515625e-4, P3 the f32 nearest 3.77489497744594108e-8).
     const P1: f32 = 0.785_156_25;
-    const P2: f32 = 2.418_756_484_985_351_562_5e-4;
-    const P3: f32 = 3.774_894_977_445_941_08e-8;
+    const P2: f32 = 2.418_756_5e-4;
+    const P3: f32 = 3.774_895e-8;
     let a = x.abs();
     // |x| < 8192: j < 10431, exact in f32 and in u32.
     let mut j = (a * FOUR_OVER_PI) as u32;
