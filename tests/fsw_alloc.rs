@@ -94,11 +94,35 @@ fn step_allocates_nothing_f32() {
 
 /// The fault-aware controller over the same frames, with the strut load cell of strut 1
 /// reading zero from tick 3000 while its length moves (a fracture): it must be confirmed
-/// and the degraded law run, all without allocating.
+/// and the degraded law run, all without allocating. Commands are submitted on the way
+/// (`FaultAwareController::submit`, also measured): a parameter-table load at tick 4000,
+/// safe mode at 6000 (its law runs), the exit to Degraded at 6500, an FDI reset of
+/// strut 1 at 7000 (the frames still read the fracture, so it is confirmed again).
+///
+/// These frames are not a plant: the gimbals do not follow the commands and the target
+/// is not the frames' attitude, which would trip two safe conditions (the CMG monitor
+/// finds every gimbal at fault; the lost axis's error is 46 deg). The test is about
+/// allocations, so those two bounds are set out of reach here.
 fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
+    use vip_fsw::commands::Command;
     const STEPS: u64 = 10_000;
     let cfg = vip_tests::reference();
-    let p = fsw_sim::fsw::fault_params::fault_aware_params::<T>(&cfg, 0.5).expect("parameters");
+    let mut p = fsw_sim::fsw::fault_params::fault_aware_params::<T>(&cfg, 0.5).expect("parameters");
+    p.modes.min_cmgs = 0;
+    p.modes.lost_axis_limit_rad = c(10.0);
+    let mut table = p.boot_table();
+    table.id = 1;
+    let words = table.to_words();
+    let mut script: Vec<(u64, Command)> = vec![
+        (4000, Command::table_begin(1)),
+        (4000, Command::table_write(0, &words[..8])),
+        (4000, Command::table_write(8, &words[8..])),
+        (4000, Command::table_commit(table.crc())),
+        (6000, Command::safe()),
+        (6500, Command::exit_safe(Mode::Degraded)),
+        (7000, Command::fdi_reset(1)),
+    ];
+    script.reverse();
     let l0: Vec<f64> = cfg.struts.iter().map(|s| cfg.natural_length_m(s)).collect();
     let k = cfg.struts[0].params.stiffness_n_m;
     let frames: Vec<SensorFrame<T>> = (0..STEPS)
@@ -118,6 +142,11 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
     let (degraded, n) = allocs_during(|| {
         let mut degraded = 0u64;
         for fr in &frames {
+            while script.last().is_some_and(|(t, _)| *t == fr.tick) {
+                if let Some((t, c)) = script.pop() {
+                    assert_eq!(ctl.submit(black_box(c.at(t)), t), Ok(()));
+                }
+            }
             let cmd = ctl.step(black_box(fr));
             assert!(cmd.is_finite());
             if black_box(cmd).mode == Mode::Degraded {
@@ -130,7 +159,18 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
     println!("{}: {STEPS} fault-aware steps, {degraded} in degraded mode, {n} allocations", std::any::type_name::<T>());
     assert_eq!(n, 0, "FaultAwareController::step allocated {n} times in {STEPS} calls");
     assert_eq!(ctl.telemetry().confirmed[0], Some(vip_fsw::FaultKind::Fractured), "the fracture was confirmed");
-    assert!(degraded > STEPS / 2, "the degraded law ran: {degraded}");
+    let t = ctl.telemetry();
+    assert_eq!((t.commands.accepted, t.commands.executed, t.commands.rejected), (7, 7, 0), "{:?}", t.commands);
+    assert_eq!(t.table_id, 1);
+    assert_eq!(t.safe_ticks, 500, "safe mode ran from 6000 to 6500");
+    assert!(
+        degraded > STEPS / 2,
+        "the degraded law ran: {degraded} (mode {:?}, safe cause {:?}, CMG findings {:?}, lost-axis error {:?})",
+        ctl.mode(),
+        ctl.telemetry().safe_cause,
+        ctl.cmg_fdi().findings(),
+        ctl.telemetry().lost_axis_error_rad
+    );
 }
 
 #[test]

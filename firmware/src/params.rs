@@ -13,7 +13,8 @@
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
 use vip_fsw::{
-    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,
+    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ModeParams,
+    ReconfigTable,
 };
 
 /// The fault-aware controller's parameters (see the module header for their source).
@@ -299,6 +300,13 @@ pub fn params() -> FaultAwareParams<f32> {
             momentum_threshold_nms: 3.0,
             momentum_persistence: 10,
             momentum_reference_time_constant_s: 300.0,
+        },
+        modes: ModeParams {
+            suspect_limit_ticks: 2000,
+            estimator_stale_ticks: 5000,
+            lost_axis_limit_rad: 0.017453292,
+            min_cmgs: 3,
+            momentum_limit_nms: 40.0,
         },
     }
 }

@@ -34,6 +34,21 @@ pub const NUM_CMGS: usize = 4;
 /// with 16, 12 736 bytes, and static RAM plus stack stay under the 16 KiB aim.
 pub const EVENT_LOG_CAPACITY: usize = 16;
 
+/// Events of one code (not critical) the fault-aware controller's log takes per
+/// [`EVENT_THROTTLE_WINDOW_TICKS`]; the rest are suppressed and counted
+/// ([`EventLog::with_throttle`](crate::events::EventLog::with_throttle)). Eight: one for
+/// each strut of the largest platform (a stale strut bus raises one `SensorFault` per
+/// strut in the same tick), so no single real event is suppressed, while an event
+/// flapping every tick takes 8 of the 1 000 entries a second it would otherwise take.
+pub const EVENT_THROTTLE_LIMIT: u16 = 8;
+/// The throttle's window, base ticks (1 s at 1 kHz).
+pub const EVENT_THROTTLE_WINDOW_TICKS: u64 = 1000;
+
+/// Commands the fault-aware controller queues (time-tagged or due at the next step);
+/// a command submitted to a full queue is refused (`Reject::QueueFull`). Eight hold a
+/// parameter-table load (begin, the writes, commit) with room to spare.
+pub const COMMAND_QUEUE_CAPACITY: usize = 8;
+
 /// Tolerance on the norm of a star-tracker quaternion: a sample with `|‖q‖ - 1|`
 /// above this is rejected as corrupt (a healthy sample is unit to rounding; f32
 /// rounding is about 1e-7).

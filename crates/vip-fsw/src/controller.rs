@@ -197,6 +197,11 @@ impl<T: RealField + Copy> BaselineController<T> {
         self.cmg_usage = usage;
     }
 
+    /// New PD gains (a parameter table), from the next attitude tick.
+    pub fn set_gains(&mut self, gains: PdGains<T>) {
+        self.gains = gains;
+    }
+
     /// The PD gains.
     pub fn gains(&self) -> &PdGains<T> {
         &self.gains

@@ -7,13 +7,26 @@
 //! [`EventCode`]). Nothing here formats text: the onboard build sends the numbers, the
 //! host decodes them (`fsw_sim::fsw::fdi_params::EventText`).
 //!
-//! **Full log.** [`EventLog::push`] on a full log overwrites the oldest event, returns
-//! it to the caller and counts it in [`EventLog::overwritten`]. Why overwrite rather than
-//! refuse: the log is drained to telemetry every cycle, so it fills only when the
-//! downlink is not keeping up, and then the newest events (the fault that just happened,
-//! the mode the controller just took) are the ones the ground and the controller need;
-//! the count tells the ground exactly how many older ones it lost. Nothing is lost
-//! silently and nothing panics (a zero-capacity log counts every push as overwritten).
+//! **Stable IDs.** An [`EventCode`]'s number is its identity on the wire, in telemetry
+//! archives and in ground tools' dictionaries: a code's number never changes and is never
+//! reused; a new kind of event takes the next free number.
+//!
+//! **Full log: severity first.** [`EventLog::push`] on a full log makes room by evicting
+//! the oldest event of the *lowest* severity held; an event less severe than everything
+//! held is refused instead. Either way the lost event is returned and counted in
+//! [`EventLog::overwritten`]. So a critical event is lost only to a newer critical one
+//! (counted again in [`EventLog::critical_lost`]), never to a burst of warnings: when
+//! the downlink falls behind, what the ground still sees is the most severe and, within a
+//! severity, the newest. Nothing is lost silently and nothing panics (a zero-capacity log
+//! counts every push as overwritten).
+//!
+//! **Throttling** (a log made with [`EventLog::with_throttle`]; off for
+//! [`EventLog::new`]): at most `limit` events of one code that are not critical are
+//! taken per window of `window_ticks` ticks (the window starts at the first event of the
+//! code after the last window ended); the rest of the window's events of that code are
+//! suppressed and counted per code ([`EventLog::suppressed`]). A sensor flapping every
+//! tick thus costs `limit` entries a window, not the whole log. Critical events are never
+//! throttled.
 //!
 //! **Why a hand-written ring, not `heapless::Deque`.** Cost is no reason: with the log
 //! on a `Deque` (push: `push_back`, on a full log `pop_front` then `push_back`),
@@ -32,6 +45,9 @@ use core::fmt;
 use nalgebra::RealField;
 
 use crate::consts::EVENT_LOG_CAPACITY;
+
+/// Number of event codes (the last code's number): sizes the per-code throttle state.
+pub const EVENT_CODES: usize = 16;
 
 /// `Event::strut` of an event that concerns no particular strut.
 pub const NO_STRUT: u8 = 0;
@@ -65,6 +81,12 @@ pub enum Severity {
 /// | `EstimatorStatus` | new status ([`crate::estimator::EstimateStatus::code`]) | old status |
 /// | `SensorIsolated` | finding ([`crate::sensor_ref::SensorFinding::code`]); `strut` is the sensor's code | the size of what was found (sensor units), or 0 |
 /// | `CmgFault` | finding ([`crate::sensor_ref::CmgFinding::code`]); `strut` is the CMG's id | the size of what was found (rad/s), or 0 |
+/// | `SafeEntry` | cause ([`crate::modes::SafeCause::code`]) | what tripped it (ticks, rad, or the CMGs left), 0 when commanded |
+/// | `CommandRejected` | opcode ([`crate::commands::Opcode`]) | reason ([`crate::commands::Reject::code`]) |
+/// | `CommandExecuted` | opcode | the command's first argument (strut, sensor code, mode, flag) |
+/// | `TableActivated` | table id | its CRC-32, low 16 bits (`strut` holds 0) |
+///
+/// The codes (the `= n` below) are stable: see the [module docs](self).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(u8)]
 pub enum EventCode {
@@ -95,11 +117,19 @@ pub enum EventCode {
     SensorIsolated = 11,
     /// A CMG's fault was isolated: `strut` carries the CMG's 1-based id.
     CmgFault = 12,
+    /// The controller entered safe mode ([`crate::modes`]).
+    SafeEntry = 13,
+    /// A command was refused, at submission or when it came due.
+    CommandRejected = 14,
+    /// A command was executed.
+    CommandExecuted = 15,
+    /// A parameter table was activated at the start of a tick.
+    TableActivated = 16,
 }
 
 impl EventCode {
     /// Every code, for decoders.
-    pub const ALL: [EventCode; 12] = [
+    pub const ALL: [EventCode; EVENT_CODES] = [
         EventCode::FaultDetected,
         EventCode::FaultIsolated,
         EventCode::FaultCleared,
@@ -112,6 +142,10 @@ impl EventCode {
         EventCode::EstimatorStatus,
         EventCode::SensorIsolated,
         EventCode::CmgFault,
+        EventCode::SafeEntry,
+        EventCode::CommandRejected,
+        EventCode::CommandExecuted,
+        EventCode::TableActivated,
     ];
 
     /// The wire code.
@@ -139,6 +173,10 @@ impl EventCode {
             EventCode::EstimatorStatus => "estimator-status",
             EventCode::SensorIsolated => "sensor-isolated",
             EventCode::CmgFault => "cmg-fault",
+            EventCode::SafeEntry => "safe-entry",
+            EventCode::CommandRejected => "command-rejected",
+            EventCode::CommandExecuted => "command-executed",
+            EventCode::TableActivated => "table-activated",
         }
     }
 }
@@ -210,6 +248,20 @@ pub struct EventLog<T, const N: usize = EVENT_LOG_CAPACITY> {
     pushed: u64,
     overwritten: u64,
     drained: u64,
+    critical_lost: u64,
+    throttle: Throttle,
+}
+
+/// Per-code throttle state (module docs, **Throttling**).
+#[derive(Debug, Clone, Copy)]
+struct Throttle {
+    /// Events of a code taken per window; 0: no throttling.
+    limit: u16,
+    window_ticks: u64,
+    /// Start tick of each code's window, events taken in it, suppressed in all.
+    start: [u64; EVENT_CODES],
+    taken: [u16; EVENT_CODES],
+    suppressed: [u32; EVENT_CODES],
 }
 
 impl<T: RealField + Copy, const N: usize> Default for EventLog<T, N> {
@@ -226,7 +278,51 @@ fn wrap(a: usize, b: usize, n: usize) -> usize {
 impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
     /// An empty log.
     pub fn new() -> Self {
-        Self { buf: [Event::blank(); N], head: 0, len: 0, pushed: 0, overwritten: 0, drained: 0 }
+        Self::with_throttle(0, 0)
+    }
+
+    /// An empty log taking at most `limit` non-critical events of one code per
+    /// `window_ticks` ticks (module docs; `limit = 0` turns throttling off).
+    pub fn with_throttle(limit: u16, window_ticks: u64) -> Self {
+        let throttle = Throttle { limit, window_ticks, start: [0; EVENT_CODES], taken: [0; EVENT_CODES], suppressed: [0; EVENT_CODES] };
+        Self { buf: [Event::blank(); N], head: 0, len: 0, pushed: 0, overwritten: 0, drained: 0, critical_lost: 0, throttle }
+    }
+
+    /// Critical events lost to newer critical ones (a full log of criticals).
+    pub fn critical_lost(&self) -> u64 {
+        self.critical_lost
+    }
+
+    /// Events of `code` suppressed by the throttle.
+    pub fn suppressed(&self, code: EventCode) -> u32 {
+        self.throttle.suppressed.get(usize::from(code.code()).wrapping_sub(1)).copied().unwrap_or(0)
+    }
+
+    /// Events of every code suppressed by the throttle.
+    pub fn suppressed_total(&self) -> u32 {
+        self.throttle.suppressed.iter().fold(0u32, |a, b| a.saturating_add(*b))
+    }
+
+    /// Whether the throttle takes `event` (module docs); counts it if not.
+    fn admit(&mut self, event: &Event<T>) -> bool {
+        let t = &mut self.throttle;
+        if t.limit == 0 || event.severity == Severity::Critical {
+            return true;
+        }
+        let k = usize::from(event.code.code()).wrapping_sub(1);
+        let (Some(start), Some(taken), Some(suppressed)) = (t.start.get_mut(k), t.taken.get_mut(k), t.suppressed.get_mut(k)) else {
+            return true;
+        };
+        if *taken == 0 || event.tick >= start.saturating_add(t.window_ticks) || event.tick < *start {
+            *start = event.tick;
+            *taken = 0;
+        }
+        if *taken >= t.limit {
+            *suppressed = suppressed.saturating_add(1);
+            return false;
+        }
+        *taken = taken.saturating_add(1);
+        true
     }
 
     /// Capacity `N`.
@@ -249,7 +345,8 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
         self.pushed
     }
 
-    /// Events lost to a full log (the oldest, overwritten) since creation (saturating).
+    /// Events lost to a full log (evicted, or refused as the least severe) since
+    /// creation (saturating).
     pub fn overwritten(&self) -> u64 {
         self.overwritten
     }
@@ -259,28 +356,52 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
         self.drained
     }
 
-    /// Appends `event`. On a full log the oldest event is overwritten, counted and
-    /// returned; otherwise `None`.
+    /// Appends `event`, unless the throttle suppresses it (counted, `None`). On a full
+    /// log the oldest event of the lowest severity held is evicted, or `event` itself is
+    /// refused when it is less severe than everything held (module docs); the lost event
+    /// is counted and returned. Otherwise `None`.
     pub fn push(&mut self, event: Event<T>) -> Option<Event<T>> {
         self.pushed = self.pushed.saturating_add(1);
+        if !self.admit(&event) {
+            return None;
+        }
         if N == 0 {
             self.overwritten = self.overwritten.saturating_add(1);
             return Some(event);
         }
-        if self.len < N {
-            let slot = wrap(self.head, self.len, N);
-            if let Some(s) = self.buf.get_mut(slot) {
-                *s = event;
+        let mut lost = None;
+        if self.len >= N {
+            // The lowest severity held, and its oldest event (logical index from the head).
+            let mut victim = (Severity::Critical, 0usize);
+            for (k, e) in self.iter().enumerate() {
+                if k == 0 || e.severity < victim.0 {
+                    victim = (e.severity, k);
+                }
             }
-            self.len = self.len.saturating_add(1);
-            None
-        } else {
-            // Full: the oldest slot takes the new event and the head moves on.
-            let old = self.buf.get_mut(self.head).map(|s| core::mem::replace(s, event));
-            self.head = wrap(self.head, 1, N);
             self.overwritten = self.overwritten.saturating_add(1);
-            old
+            if event.severity < victim.0 {
+                return Some(event);
+            }
+            if victim.0 == Severity::Critical {
+                self.critical_lost = self.critical_lost.saturating_add(1);
+            }
+            lost = self.buf.get(wrap(self.head, victim.1, N)).copied();
+            // Close the gap: the events older than the victim move one slot up.
+            for k in (0..victim.1).rev() {
+                let from = self.buf.get(wrap(self.head, k, N)).copied();
+                if let (Some(e), Some(to)) = (from, self.buf.get_mut(wrap(self.head, k.saturating_add(1), N))) {
+                    *to = e;
+                }
+            }
+            self.head = wrap(self.head, 1, N);
+            self.len = self.len.saturating_sub(1);
         }
+        let slot = wrap(self.head, self.len, N);
+        if let Some(s) = self.buf.get_mut(slot) {
+            *s = event;
+        }
+        self.len = self.len.saturating_add(1);
+        lost
     }
 
     /// Moves the oldest events into `out`, as many as fit; returns how many. The rest
@@ -318,6 +439,8 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    extern crate std;
 
     fn ev(tick: u64) -> Event<f64> {
         Event::new(tick, Severity::Warning, EventCode::FaultDetected, 1, [tick as f64, 0.0])
@@ -379,6 +502,108 @@ mod tests {
         assert_eq!(log.try_drain(&mut out), Ok(0));
     }
 
+    fn sev(tick: u64, severity: Severity, code: EventCode) -> Event<f64> {
+        Event::new(tick, severity, code, 1, [tick as f64, 0.0])
+    }
+
+    /// The case at the firmware's capacity: a few critical events, then a burst
+    /// of warnings and infos (each tick, far more than the log holds, no drain): every
+    /// critical is still there, oldest first, and each lost event was counted.
+    #[test]
+    fn a_burst_of_low_severity_events_never_displaces_a_critical_one() {
+        let mut log = EventLog::<f64, EVENT_LOG_CAPACITY>::new();
+        let criticals = [3u64, 7, 11];
+        for t in 0..20u64 {
+            if criticals.contains(&t) {
+                assert_eq!(log.push(sev(t, Severity::Critical, EventCode::FaultIsolated)), None);
+            }
+        }
+        let mut pushed = criticals.len() as u64;
+        for t in 20..2000u64 {
+            let severity = if t % 3 == 0 { Severity::Info } else { Severity::Warning };
+            let lost = log.push(sev(t, severity, EventCode::SensorFault));
+            pushed += 1;
+            if let Some(e) = lost {
+                assert_ne!(e.severity, Severity::Critical, "tick {t}: a critical was lost");
+            }
+        }
+        let held: std::vec::Vec<_> = log.iter().filter(|e| e.severity == Severity::Critical).map(|e| e.tick).collect();
+        assert_eq!(held, criticals);
+        assert_eq!(log.len(), EVENT_LOG_CAPACITY);
+        assert_eq!(log.overwritten(), pushed - EVENT_LOG_CAPACITY as u64);
+        assert_eq!(log.critical_lost(), 0);
+        // The rest of the log is the newest warnings (infos went first).
+        assert!(log.iter().filter(|e| e.severity != Severity::Critical).all(|e| e.severity == Severity::Warning && e.tick > 1900));
+        // Drained, the criticals come out first (oldest first), then the warnings in order.
+        let mut out = [Event::blank(); EVENT_LOG_CAPACITY];
+        assert_eq!(log.drain(&mut out), EVENT_LOG_CAPACITY);
+        assert_eq!([out[0].tick, out[1].tick, out[2].tick], criticals);
+        assert!(out.windows(2).all(|w| w[0].tick < w[1].tick));
+    }
+
+    #[test]
+    fn a_critical_is_evicted_only_by_a_newer_critical_and_counted() {
+        let mut log = EventLog::<f64, 4>::new();
+        for t in 0..4 {
+            log.push(sev(t, Severity::Critical, EventCode::AxisLost));
+        }
+        // A warning is refused (less severe than everything held).
+        assert_eq!(log.push(sev(9, Severity::Warning, EventCode::SensorFault)).map(|e| e.tick), Some(9));
+        assert_eq!(log.critical_lost(), 0);
+        // A newer critical evicts the oldest critical.
+        assert_eq!(log.push(sev(10, Severity::Critical, EventCode::AxisLost)).map(|e| e.tick), Some(0));
+        assert_eq!(log.critical_lost(), 1);
+        assert_eq!(log.overwritten(), 2);
+        let ticks: std::vec::Vec<u64> = log.iter().map(|e| e.tick).collect();
+        assert_eq!(ticks, [1, 2, 3, 10]);
+    }
+
+    #[test]
+    fn eviction_in_the_middle_keeps_the_order_across_the_wrap() {
+        let mut log = EventLog::<f64, 4>::new();
+        // Wrap the ring first.
+        for t in 0..3 {
+            log.push(sev(t, Severity::Warning, EventCode::SensorFault));
+        }
+        let mut out = [Event::blank(); 2];
+        log.drain(&mut out);
+        log.push(sev(3, Severity::Critical, EventCode::AxisLost));
+        log.push(sev(4, Severity::Info, EventCode::SensorRecovered));
+        log.push(sev(5, Severity::Warning, EventCode::SensorFault));
+        // Held: 2 (W), 3 (C), 4 (I), 5 (W). A warning evicts the info at tick 4.
+        assert_eq!(log.push(sev(6, Severity::Warning, EventCode::SensorFault)).map(|e| e.tick), Some(4));
+        let ticks: std::vec::Vec<u64> = log.iter().map(|e| e.tick).collect();
+        assert_eq!(ticks, [2, 3, 5, 6]);
+        // Then the oldest warning (tick 2).
+        assert_eq!(log.push(sev(7, Severity::Warning, EventCode::SensorFault)).map(|e| e.tick), Some(2));
+        let ticks: std::vec::Vec<u64> = log.iter().map(|e| e.tick).collect();
+        assert_eq!(ticks, [3, 5, 6, 7]);
+    }
+
+    #[test]
+    fn the_throttle_takes_limit_events_per_code_and_window_and_counts_the_rest() {
+        let mut log = EventLog::<f64, 64>::with_throttle(3, 100);
+        // One flapping code every tick for 250 ticks, another code at ticks 0 and 50.
+        for t in 0..250u64 {
+            log.push(sev(t, Severity::Warning, EventCode::SensorFault));
+            if t % 50 == 0 {
+                log.push(sev(t, Severity::Info, EventCode::SensorRecovered));
+            }
+        }
+        // Windows start at 0, 100, 200: three events taken in each.
+        let taken: std::vec::Vec<u64> = log.iter().filter(|e| e.code == EventCode::SensorFault).map(|e| e.tick).collect();
+        assert_eq!(taken, [0, 1, 2, 100, 101, 102, 200, 201, 202]);
+        assert_eq!(log.suppressed(EventCode::SensorFault), 250 - 9);
+        // Its own window: two events a window, under the limit, none suppressed.
+        assert_eq!(log.suppressed(EventCode::SensorRecovered), 0);
+        assert_eq!(log.suppressed_total(), 241);
+        // Critical events pass whatever the count.
+        for t in 0..10 {
+            assert_eq!(log.push(sev(300 + t, Severity::Critical, EventCode::FaultIsolated)), None);
+        }
+        assert_eq!(log.suppressed(EventCode::FaultIsolated), 0);
+    }
+
     #[test]
     fn codes_round_trip() {
         for c in EventCode::ALL {
@@ -386,6 +611,11 @@ mod tests {
             assert!(!c.name().is_empty());
         }
         assert_eq!(EventCode::from_code(0), None);
+        // The stable numbers: 1 to EVENT_CODES in order, none skipped or reused.
+        for (k, c) in EventCode::ALL.iter().enumerate() {
+            assert_eq!(usize::from(c.code()), k + 1);
+        }
+        assert_eq!(EventCode::TableActivated.code(), 16);
         assert!(Severity::Critical > Severity::Warning);
     }
 }

@@ -87,16 +87,33 @@ pub enum Mode {
     /// Fault-aware controller after a confirmed strut failure: the law reconfigured for
     /// the failure set (see the telemetry for what is lost).
     Degraded = 3,
+    /// Safe mode ([`modes`](crate::modes)): no attitude hold, the bus rate damped with
+    /// what is left (the degraded law's projections and mechanism hold kept), the CMG
+    /// momentum kept inside its envelope; left only by command.
+    Safe = 4,
 }
 
 impl Mode {
-    /// The mode of a wire code (`mode as u8`), if there is one.
+    /// Its name (a static string: `standby`, `baseline`, `nominal`, `degraded`, `safe`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Standby => "standby",
+            Mode::Baseline => "baseline",
+            Mode::Nominal => "nominal",
+            Mode::Degraded => "degraded",
+            Mode::Safe => "safe",
+        }
+    }
+
+    /// The mode of a wire code (`mode as u8`), if there is one. The codes never change:
+    /// a new mode takes a new code.
     pub fn from_code(code: u8) -> Option<Self> {
         match code {
             0 => Some(Mode::Standby),
             1 => Some(Mode::Baseline),
             2 => Some(Mode::Nominal),
             3 => Some(Mode::Degraded),
+            4 => Some(Mode::Safe),
             _ => None,
         }
     }

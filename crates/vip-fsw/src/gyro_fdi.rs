@@ -286,6 +286,8 @@ pub struct GyroFdi<T> {
     /// The gyro comparison is off: the platform is a mechanism (a fractured strut), so
     /// the up gyro no longer reads the bus rate plus a bounded relative rate.
     comparison_off: bool,
+    /// Bus gyro, up gyro, star tracker: isolation inhibited by command.
+    inhibited: [bool; 3],
     telemetry: GyroFdiTelemetry<T>,
 }
 
@@ -323,8 +325,51 @@ impl<T: RealField + Copy> GyroFdi<T> {
             lengths: None,
             relative_rate: Vector3::zeros(),
             comparison_off: false,
+            inhibited: [false; 3],
             telemetry: GyroFdiTelemetry::default(),
         }
+    }
+
+    /// The slot of an attitude sensor (bus gyro, up gyro, star tracker).
+    fn slot(sensor: SensorRef) -> Option<usize> {
+        match sensor {
+            SensorRef::BusGyro => Some(0),
+            SensorRef::UpGyro => Some(1),
+            SensorRef::StarTracker => Some(2),
+            _ => None,
+        }
+    }
+
+    /// Clears `sensor`'s isolation by command (the frame repair stops; its flatline
+    /// count and any comparison in progress start again). False for a sensor this
+    /// monitor does not judge.
+    pub fn reset_sensor(&mut self, sensor: SensorRef) -> bool {
+        let Some(k) = Self::slot(sensor) else { return false };
+        if let Some(s) = self.telemetry.isolated.get_mut(k) {
+            *s = None;
+        }
+        match k {
+            0 => self.bus = Repeats::new(),
+            1 => self.up = Repeats::new(),
+            _ => self.star = Repeats::new(),
+        }
+        self.window = Window::new();
+        self.arbitration = None;
+        self.over = 0;
+        true
+    }
+
+    /// Inhibits (`true`) or allows again `sensor`'s isolation by command. False for a
+    /// sensor this monitor does not judge.
+    pub fn inhibit_sensor(&mut self, sensor: SensorRef, inhibit: bool) -> bool {
+        let Some(x) = Self::slot(sensor).and_then(|k| self.inhibited.get_mut(k)) else { return false };
+        *x = inhibit;
+        true
+    }
+
+    /// Turns the gyro comparison on again (the failure that stopped it was reset).
+    pub fn resume_comparison(&mut self) {
+        self.comparison_off = false;
     }
 
     /// What is isolated and counted.
@@ -351,11 +396,10 @@ impl<T: RealField + Copy> GyroFdi<T> {
     }
 
     fn isolate<const LOG: usize>(&mut self, tick: u64, sensor: SensorRef, finding: SensorFinding, size: T, log: &mut EventLog<T, LOG>) {
-        let slot = match sensor {
-            SensorRef::BusGyro => 0,
-            SensorRef::UpGyro => 1,
-            _ => 2,
-        };
+        let slot = Self::slot(sensor).unwrap_or(2);
+        if self.inhibited.get(slot).copied().unwrap_or(false) {
+            return;
+        }
         if let Some(s) = self.telemetry.isolated.get_mut(slot).filter(|s| s.is_none()) {
             *s = Some(finding);
             let code: T = nalgebra::convert(f64::from(finding.code()));

@@ -37,6 +37,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 
 pub mod cmg_fdi;
+pub mod commands;
 pub mod consts;
 pub mod controller;
 pub mod estimator;
@@ -45,6 +46,7 @@ pub mod fault_aware;
 pub mod fdi;
 pub mod frame;
 pub mod gyro_fdi;
+pub mod modes;
 pub mod params;
 pub mod reconfig;
 pub mod sensor_ref;
@@ -53,6 +55,7 @@ pub mod steering;
 mod test_support;
 
 pub use cmg_fdi::{CmgFdi, CmgFdiParamError, CmgFdiParams, CmgFdiTelemetry};
+pub use commands::{Command, CommandCounters, Opcode, ParamTable, Reject};
 pub use controller::{AttitudeContext, BaselineController, ControllerTelemetry, PdGains};
 pub use estimator::{AttitudeEstimator, EstimateStatus, EstimatorNotice, EstimatorTelemetry};
 pub use events::{Event, EventCode, EventLog, Severity};
@@ -60,6 +63,7 @@ pub use fault_aware::{FaultAwareController, FaultAwareError, FaultAwareParams, F
 pub use fdi::{FaultKind, FdiParamError, FdiParams, SensorFaultKind, StrutDecision, StrutFdi, StrutFdiParams, StrutReport};
 pub use frame::{ActuatorCommand, Mode, SensorFrame};
 pub use gyro_fdi::{GyroFdi, GyroFdiParamError, GyroFdiParams, GyroFdiTelemetry};
+pub use modes::{ModeManager, ModeParams, SafeCause};
 pub use params::{CmgParams, EstimatorLimits, FswParams, ParamError};
 pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
 pub use sensor_ref::{CmgFinding, SensorFinding, SensorRef};

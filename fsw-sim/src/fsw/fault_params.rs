@@ -74,6 +74,14 @@ pub fn reconfig_table<T: RealField + Copy>(cfg: &VipConfig) -> anyhow::Result<Re
     Ok(t)
 }
 
+/// The mode manager's bounds for `cfg` (`vip_fsw::modes`): the defaults, with safe
+/// mode's momentum limit at two rotors' momentum (the reference pyramid's envelope
+/// reaches 3.15 rotors along the bus x and y axes, 3.27 along z).
+pub fn mode_params<T: RealField + Copy>(cfg: &VipConfig) -> vip_fsw::ModeParams<T> {
+    let h0 = cfg.cmg.rotor_momentum_nms;
+    vip_fsw::ModeParams { momentum_limit_nms: nalgebra::convert(2.0 * h0), ..vip_fsw::ModeParams::default() }
+}
+
 /// The fault-aware controller's parameters; `dither_amplitude_n` 0 turns the dither off.
 pub fn fault_aware_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude_n: f64) -> anyhow::Result<FaultAwareParams<T>> {
     Ok(FaultAwareParams {
@@ -83,5 +91,6 @@ pub fn fault_aware_params<T: RealField + Copy>(cfg: &VipConfig, dither_amplitude
         dither: dither_amplitude_n > 0.0,
         gyro: gyro_fdi_params(cfg),
         cmg_fdi: cmg_fdi_params(cfg),
+        modes: mode_params(cfg),
     })
 }

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use vip_fsw::consts::MAX_STRUTS;
 use vip_fsw::events::{Event, EventCode, NO_STRUT};
 use vip_fsw::fdi::{DitherParams, FaultKind, FdiParams, SensorFaultKind, StrutFdiParams};
-use vip_fsw::{CmgFinding, EstimateStatus, SensorFinding, SensorRef};
+use vip_fsw::{CmgFinding, EstimateStatus, Opcode, Reject, SafeCause, SensorFinding, SensorRef};
 use vip_model::VipConfig;
 
 /// Suggested dither amplitude, N: large enough that a failed strut's residual clears
@@ -210,7 +210,10 @@ impl fmt::Display for EventText<'_> {
                 write!(f, ": {kind}, reading {b}")
             }
             EventCode::SensorRecovered => Ok(()),
-            EventCode::ModeChange => write!(f, ": mode {b} -> {a}"),
+            EventCode::ModeChange => {
+                let name = |x: f64| vip_fsw::Mode::from_code(code(x)).map_or("unknown", vip_fsw::Mode::name);
+                write!(f, ": mode {} -> {}", name(b), name(a))
+            }
             EventCode::AxisLost => write!(f, ": axis {a}"),
             EventCode::Overrun => write!(f, ": {a} ticks missed"),
             EventCode::EstimatorRejected => match code(a) {
@@ -226,6 +229,13 @@ impl fmt::Display for EventText<'_> {
                 write!(f, ": {} ({b})", SensorFinding::from_code(code(a)).map_or("unknown finding", SensorFinding::name))
             }
             EventCode::CmgFault => write!(f, ": {} ({b})", CmgFinding::from_code(code(a)).map_or("unknown finding", CmgFinding::name)),
+            EventCode::SafeEntry => write!(f, ": {} ({b})", SafeCause::from_code(code(a)).map_or("unknown cause", SafeCause::name)),
+            EventCode::CommandRejected => {
+                let op = Opcode::from_code(code(a)).map_or("unknown opcode", Opcode::name);
+                write!(f, ": {op}: {}", Reject::from_code(code(b)).map_or("unknown reason", Reject::name))
+            }
+            EventCode::CommandExecuted => write!(f, ": {} ({b})", Opcode::from_code(code(a)).map_or("unknown opcode", Opcode::name)),
+            EventCode::TableActivated => write!(f, ": table {a} (CRC low 16 bits {b:04x})", b = b as u32),
         }
     }
 }

@@ -22,7 +22,8 @@ use anyhow::{Context, bail};
 use nalgebra::{Matrix3, Vector3};
 use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};
 use vip_fsw::{
-    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,
+    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ModeParams,
+    ReconfigTable,
 };
 
 use crate::fsw::fault_params::fault_aware_params;
@@ -65,7 +66,7 @@ pub fn param_table(src: &TableSource<'_>) -> anyhow::Result<String> {
     out.push_str("use nalgebra::{Matrix3, Vector3};\n");
     out.push_str("use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};\n");
     out.push_str(
-        "use vip_fsw::{\n    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ReconfigTable,\n};\n\n",
+        "use vip_fsw::{\n    CmgFdiParams, CmgParams, EstimatorLimits, FaultAwareParams, FdiParams, FractureGains, FswParams, GyroFdiParams, ModeParams,\n    ReconfigTable,\n};\n\n",
     );
     out.push_str("/// The fault-aware controller's parameters (see the module header for their source).\n");
     out.push_str("pub fn params() -> FaultAwareParams<f32> {\n");
@@ -185,7 +186,7 @@ fn array<T>(items: &[T], each: impl Fn(&T) -> anyhow::Result<Expr>) -> anyhow::R
 }
 
 fn fault_aware(p: &FaultAwareParams<f32>) -> anyhow::Result<Expr> {
-    let FaultAwareParams { base, fdi, table, dither, gyro, cmg_fdi } = p;
+    let FaultAwareParams { base, fdi, table, dither, gyro, cmg_fdi, modes } = p;
     Ok(Expr::Struct(
         "FaultAwareParams",
         vec![
@@ -195,6 +196,21 @@ fn fault_aware(p: &FaultAwareParams<f32>) -> anyhow::Result<Expr> {
             ("dither", lit(dither)),
             ("gyro", gyro_fdi(gyro)?),
             ("cmg_fdi", cmg_fdi_params(cmg_fdi)?),
+            ("modes", mode_params(modes)?),
+        ],
+    ))
+}
+
+fn mode_params(p: &ModeParams<f32>) -> anyhow::Result<Expr> {
+    let ModeParams { suspect_limit_ticks, estimator_stale_ticks, lost_axis_limit_rad, min_cmgs, momentum_limit_nms } = p;
+    Ok(Expr::Struct(
+        "ModeParams",
+        vec![
+            ("suspect_limit_ticks", lit(suspect_limit_ticks)),
+            ("estimator_stale_ticks", lit(estimator_stale_ticks)),
+            ("lost_axis_limit_rad", f(*lost_axis_limit_rad)?),
+            ("min_cmgs", lit(min_cmgs)),
+            ("momentum_limit_nms", f(*momentum_limit_nms)?),
         ],
     ))
 }

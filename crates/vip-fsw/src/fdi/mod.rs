@@ -266,6 +266,8 @@ pub struct StrutFdi<T> {
     last_fresh_tick: Option<u64>,
     /// Tick of the first frame (the blind time's origin).
     first_tick: Option<u64>,
+    /// Struts whose monitor is off by command (no tests, no decision but `Healthy`).
+    inhibited: [bool; MAX_STRUTS],
     telemetry: FdiTelemetry,
 }
 
@@ -294,8 +296,59 @@ impl<T: RealField + Copy> StrutFdi<T> {
             last_tick: None,
             last_fresh_tick: None,
             first_tick: None,
+            inhibited: [false; MAX_STRUTS],
             telemetry: FdiTelemetry::default(),
         }
+    }
+
+    /// Clears strut index `i`'s monitor by command: its decision back to `Healthy` (a
+    /// latched failure or sensor finding forgotten), its windows and counts restarted.
+    /// What the controller built on the latch is its own to undo.
+    pub fn reset_strut(&mut self, i: usize) {
+        if let Some(m) = self.monitors.get_mut(i) {
+            let last = m.last_residual;
+            *m = Monitor::new();
+            m.last_residual = last;
+        }
+    }
+
+    /// Turns strut index `i`'s monitor off (`true`: no tests, decision `Healthy`, not in
+    /// the blind time) or on again (from a clean start).
+    pub fn inhibit_strut(&mut self, i: usize, inhibit: bool) {
+        if let Some(x) = self.inhibited.get_mut(i) {
+            *x = inhibit;
+        }
+        self.reset_strut(i);
+    }
+
+    /// Clears a sensor finding or sensor fault of strut index `i` by command (its load
+    /// cell's or encoder's): back in judgement from a clean start of its windows. A
+    /// latched strut failure stays (that is [`Self::reset_strut`]).
+    pub fn reset_strut_sensor(&mut self, i: usize) {
+        if let Some(m) = self.monitors.get_mut(i) {
+            m.report.sensor_finding = None;
+            m.report.sensor_fault = None;
+            if m.report.decision == StrutDecision::SensorFault {
+                m.report.decision = StrutDecision::Healthy;
+            }
+            m.restart_windows();
+            (m.last_f, m.last_l, m.flat_f, m.flat_l) = (None, None, 0, 0);
+        }
+    }
+
+    /// Whether strut index `i`'s monitor is off by command.
+    pub fn is_inhibited(&self, i: usize) -> bool {
+        self.inhibited.get(i).copied().unwrap_or(false)
+    }
+
+    /// New detection thresholds (a parameter table): the energy and matched-filter
+    /// thresholds and the debounce, checked with the rest of the parameters; on a
+    /// refusal nothing changes.
+    pub fn set_thresholds(&mut self, energy: T, matched: T, debounce_ticks: u32) -> Result<(), FdiParamError> {
+        let p = FdiParams { energy_threshold: energy, matched_threshold: matched, debounce_ticks, ..self.params };
+        p.validate()?;
+        self.params = p;
+        Ok(())
     }
 
     /// The validated parameters this FDI was built with (windows, thresholds, dither).
@@ -377,7 +430,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
         let expected = tick.saturating_sub(HALF_FIT);
         let n = usize::from(self.params.n_struts);
         let mut blind = 0u64;
-        for m in self.monitors.iter().take(n).filter(|m| !m.latched()) {
+        for (m, _) in self.monitors.iter().zip(self.inhibited.iter()).take(n).filter(|(m, off)| !m.latched() && !**off) {
             let last = m.last_residual.unwrap_or(first);
             blind = blind.max(expected.saturating_sub(last));
         }
@@ -399,7 +452,8 @@ impl<T: RealField + Copy> StrutFdi<T> {
             let stale_for = frame.tick.saturating_sub(since);
             if stale_for > u64::from(self.params.stale_limit_ticks) {
                 let v: T = c(stale_for as f64);
-                for i in 0..n {
+                let off = self.inhibited;
+                for (i, _) in off.iter().enumerate().take(n).filter(|(_, x)| !**x) {
                     self.sensor_fault(i, frame.tick, SensorFaultKind::Stale, v, log);
                 }
             }
@@ -427,6 +481,9 @@ impl<T: RealField + Copy> StrutFdi<T> {
         let thr = self.params.isolation.platform_motion_threshold;
         let readings = frame.strut_length_m.iter().zip(frame.strut_force_n.iter()).zip(applied_force_n.iter());
         for (i, ((&l, &f), &u)) in readings.enumerate().take(n) {
+            if self.is_inhibited(i) {
+                continue;
+            }
             let axis = self.params.isolation.axes_up.get(i).copied().unwrap_or([T::zero(); 3]);
             let projected = axis.iter().zip(balance.iter()).fold(T::zero(), |acc, (a, b)| acc + *a * *b);
             let pre = preload.get(i).copied().unwrap_or(T::zero());
