@@ -128,6 +128,8 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
         realtime: None,
         environment: None,
         contacts: None,
+        mode_history: Vec::new(),
+        commands: None,
     }
 }
 

@@ -753,3 +753,87 @@ fn bad_cmg_failures() {
     );
     message("bad-cmg-failure-twice", &twice, &["cmg_failures[1].cmg = 2", "already has a failure"]);
 }
+
+/// The nominal scenario with the fault-aware controller and `[[commands]]` entries.
+fn with_commands(entries: &[&str]) -> String {
+    let mut text = replace_once(&nominal(), "controller = \"baseline\"", "controller = \"fault-aware\"");
+    for e in entries {
+        text.push_str(&format!("\n[[commands]]\n{e}\n"));
+    }
+    text
+}
+
+#[test]
+fn commands_are_read() {
+    use fsw_sim::input::scenario::{ScenarioCommand, TableValues};
+    use vip_model::sensors::SensorId;
+    let text = with_commands(&[
+        "at = 30.0\ncommand = \"fdi-reset\"\nstrut = 3",
+        "at = 31.0\ncommand = \"fdi-inhibit\"\nstrut = 2\ninhibit = true",
+        "at = 32.0\ncommand = \"sensor-reset\"\nsensor = \"load-cell-4\"",
+        "at = 33.0\ncommand = \"sensor-inhibit\"\nsensor = \"star-tracker\"\ninhibit = false",
+        "at = 34.0\ncommand = \"mode\"\nmode = \"safe\"",
+        "at = 35.0\ncommand = \"mode\"\nmode = \"degraded\"",
+        "at = 36.0\ncommand = \"dither\"\non = false",
+        "at = 37.0\ncommand = \"target\"\ntarget_deg = [1.0, 0.0, -2.0]",
+        "at = 38.0\ncommand = \"table-load\"\nid = 4\nkp = [100.0, 200.0, 300.0]\nlost_axis_limit_deg = 2.0\ncrc = 12345",
+    ]);
+    let path = write_scenario("commands-read", &text);
+    let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    let got: Vec<_> = s.commands.iter().map(|c| (c.at_s, c.command)).collect();
+    assert_eq!(
+        got,
+        [
+            (30.0, ScenarioCommand::FdiReset { strut: 3 }),
+            (31.0, ScenarioCommand::FdiInhibit { strut: 2, inhibit: true }),
+            (32.0, ScenarioCommand::SensorReset { sensor: SensorId::LoadCell(3) }),
+            (33.0, ScenarioCommand::SensorInhibit { sensor: SensorId::StarTracker, inhibit: false }),
+            (34.0, ScenarioCommand::Safe),
+            (35.0, ScenarioCommand::ExitSafe { to_degraded: true }),
+            (36.0, ScenarioCommand::Dither { on: false }),
+            (37.0, ScenarioCommand::Target { target_deg: [1.0, 0.0, -2.0] }),
+            (
+                38.0,
+                ScenarioCommand::TableLoad(TableValues {
+                    id: 4,
+                    kp_nm: Some([100.0, 200.0, 300.0]),
+                    lost_axis_limit_deg: Some(2.0),
+                    crc: Some(12345),
+                    ..TableValues::default()
+                })
+            ),
+        ]
+    );
+}
+
+#[test]
+fn bad_commands() {
+    let cases: [(&str, &[&str]); 14] = [
+        ("at = 1.0\ncommand = \"reboot\"", &["commands[0].command = \"reboot\"", "unknown command", "table-load"]),
+        ("at = 500.0\ncommand = \"mode\"\nmode = \"safe\"", &["commands[0].at = 500", "0 <= at <= duration"]),
+        ("at = 1.0\ncommand = \"fdi-reset\"", &["commands[0].command", "needs `strut`"]),
+        ("at = 1.0\ncommand = \"fdi-reset\"\nstrut = 7", &["commands[0].strut = 7", "struts 1 to 6"]),
+        ("at = 1.0\ncommand = \"fdi-reset\"\nstrut = 1\non = true", &["commands[0].on = true", "takes no `on`", "it takes: strut"]),
+        ("at = 1.0\ncommand = \"fdi-inhibit\"\nstrut = 1", &["needs `inhibit`"]),
+        (
+            "at = 1.0\ncommand = \"sensor-reset\"\nsensor = \"gimbal-rate-1\"",
+            &["commands[0].sensor = \"gimbal-rate-1\"", "resets or inhibits no such sensor"],
+        ),
+        (
+            "at = 1.0\ncommand = \"sensor-inhibit\"\nsensor = \"load-cell-1\"\ninhibit = true",
+            &["commands[0].sensor", "bus-gyro, up-gyro, star-tracker"],
+        ),
+        ("at = 1.0\ncommand = \"sensor-reset\"\nsensor = \"thermometer\"", &["commands[0].sensor = \"thermometer\"", "unknown sensor"]),
+        ("at = 1.0\ncommand = \"mode\"\nmode = \"standby\"", &["commands[0].mode = \"standby\"", "safe, nominal or degraded"]),
+        ("at = 1.0\ncommand = \"target\"\ntarget_deg = [1.0, nan, 0.0]", &["commands[0].target_deg", "finite"]),
+        ("at = 1.0\ncommand = \"table-load\"\nid = 0", &["commands[0].id = 0", "0 is the boot table"]),
+        ("at = 1.0\ncommand = \"table-load\"\nid = 2\nkd = [1.0, -1.0, 1.0]", &["commands[0].kd", "greater than zero"]),
+        ("at = 1.0\ncommand = \"table-load\"\nid = 2\ncrc = 5000000000", &["commands[0].crc = 5000000000", "0 to 2^32 - 1"]),
+    ];
+    for (i, (lines, parts)) in cases.iter().enumerate() {
+        message(&format!("bad-command-{i}"), &with_commands(&[lines]), parts);
+    }
+    // Commands need the fault-aware controller.
+    let baseline = format!("{}\n[[commands]]\nat = 1.0\ncommand = \"dither\"\non = false\n", nominal());
+    message("bad-command-baseline", &baseline, &["commands[0].command", "fault-aware"]);
+}

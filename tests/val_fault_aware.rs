@@ -85,8 +85,9 @@ fn val_every_single_failure_is_handled() {
 /// attitude, `docs/analysis.md`); with the paper's fracture (the scenario as shipped, no
 /// stops) it does not stabilise the attitude at all. The fault-aware controller never
 /// touches the stops after its detection, and pays with the drift about the lost axis
-/// that the momentum at the failure leaves (`docs/fault-aware.md`): the controllable
-/// axes still hold.
+/// that the momentum at the failure leaves (`docs/fault-aware.md`): the error about the
+/// lost axis passes its bound and the run ends in safe mode (its behaviour there is
+/// checked in `val_fsw_services.rs`).
 #[test]
 fn val_baseline_rides_the_end_stops_fault_aware_does_not() {
     let base = scenario("fractured-strut-1-slew.toml");
@@ -108,7 +109,8 @@ fn val_baseline_rides_the_end_stops_fault_aware_does_not() {
     );
     assert!(baseline.faults.end_stop_contacts.count > 0 && baseline.faults.detections.is_empty());
     assert_eq!(aware.faults.end_stop_contacts.after_detection, 0);
-    assert!(aware.faults.controllable_pointing_error_rms_deg < 0.5, "the two controllable axes follow the slew");
+    let modes: Vec<&str> = aware.mode_history.iter().map(|m| m.mode.as_str()).collect();
+    assert_eq!(modes, ["standby", "nominal", "degraded", "safe"], "the fault-aware run ends in safe mode");
 }
 
 /// One hour of the nominal scenario with noise and imbalance under the fault-aware

@@ -374,7 +374,8 @@ impl Command {
             Opcode::Target => {
                 let q = self.target_wxyz();
                 let n2: f64 = q.iter().map(|x| x * x).sum();
-                if !q.iter().all(|x| x.is_finite()) || !((n2 - 1.0).abs() <= 2.0 * crate::consts::QUATERNION_NORM_TOLERANCE) {
+                let unit = (n2 - 1.0).abs() <= 2.0 * crate::consts::QUATERNION_NORM_TOLERANCE;
+                if !q.iter().all(|x| x.is_finite()) || !unit {
                     return Err(Reject::BadValue);
                 }
             }

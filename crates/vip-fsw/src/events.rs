@@ -262,6 +262,8 @@ struct Throttle {
     start: [u64; EVENT_CODES],
     taken: [u16; EVENT_CODES],
     suppressed: [u32; EVENT_CODES],
+    /// Their sum (telemetry reads it every tick).
+    total: u32,
 }
 
 impl<T: RealField + Copy, const N: usize> Default for EventLog<T, N> {
@@ -284,7 +286,8 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
     /// An empty log taking at most `limit` non-critical events of one code per
     /// `window_ticks` ticks (module docs; `limit = 0` turns throttling off).
     pub fn with_throttle(limit: u16, window_ticks: u64) -> Self {
-        let throttle = Throttle { limit, window_ticks, start: [0; EVENT_CODES], taken: [0; EVENT_CODES], suppressed: [0; EVENT_CODES] };
+        let throttle =
+            Throttle { limit, window_ticks, start: [0; EVENT_CODES], taken: [0; EVENT_CODES], suppressed: [0; EVENT_CODES], total: 0 };
         Self { buf: [Event::blank(); N], head: 0, len: 0, pushed: 0, overwritten: 0, drained: 0, critical_lost: 0, throttle }
     }
 
@@ -300,7 +303,7 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
 
     /// Events of every code suppressed by the throttle.
     pub fn suppressed_total(&self) -> u32 {
-        self.throttle.suppressed.iter().fold(0u32, |a, b| a.saturating_add(*b))
+        self.throttle.total
     }
 
     /// Whether the throttle takes `event` (module docs); counts it if not.
@@ -319,6 +322,7 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
         }
         if *taken >= t.limit {
             *suppressed = suppressed.saturating_add(1);
+            t.total = t.total.saturating_add(1);
             return false;
         }
         *taken = taken.saturating_add(1);

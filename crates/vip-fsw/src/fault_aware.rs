@@ -406,7 +406,9 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// Forgets strut index `i`'s latch and what was built on it (module docs).
     fn reset_strut(&mut self, i: usize) {
         self.fdi.reset_strut(i);
-        self.suspect_ticks.get_mut(i).map(|x| *x = 0);
+        if let Some(x) = self.suspect_ticks.get_mut(i) {
+            *x = 0;
+        }
         if let Some(c) = self.telemetry.confirmed.get_mut(i) {
             *c = None;
         }
@@ -421,11 +423,12 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         let mut k = 0usize;
         self.telemetry.lost_axes = [Vector3::zeros(); 3];
         for (c, g) in self.telemetry.confirmed.iter().zip(self.table.fractured.iter()).take(n) {
-            if *c == Some(FaultKind::Fractured) && g.has_mechanism {
-                if let Some(a) = self.telemetry.lost_axes.get_mut(k) {
-                    *a = g.lost_axis;
-                    k = k.saturating_add(1);
-                }
+            if *c == Some(FaultKind::Fractured)
+                && g.has_mechanism
+                && let Some(a) = self.telemetry.lost_axes.get_mut(k)
+            {
+                *a = g.lost_axis;
+                k = k.saturating_add(1);
             }
         }
         self.telemetry.n_lost_axes = u8::try_from(k).unwrap_or(3);

@@ -6,8 +6,10 @@
 //!
 //! ```text
 //!   fault_aware   FaultAwareController::step(&SensorFrame) -> ActuatorCommand, at the base rate:
-//!    |   |   \       the strut monitor every tick; on a confirmed failure the mode turns
-//!    |   |    \      Degraded and the law is reshaped; the FDI dither on the healthy struts
+//!    |   |   \       the strut monitor every tick; on a confirmed failure the law is reshaped;
+//!    |   |    \      the FDI dither on the healthy struts; submit(Command, tick) queues commands
+//!    |   |   modes, commands   the mode manager (one transition table, safe mode); ground
+//!    |   |                     commands, their counters, the CRC-checked parameter table
 //!    |   |   reconfig      gains table per fractured strut (from the ground), mechanism hold,
 //!    |   |                 the degraded torque law
 //!    |  fdi ----> events   strut FDI: sensor checks, force-law residual, windowed tests,

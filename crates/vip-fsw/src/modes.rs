@@ -270,7 +270,7 @@ impl<T: RealField + Copy> ModeManager<T> {
             Some((SafeCause::CmgCapability, f64::from(i.usable_cmgs)))
         } else if self.stale_ticks > self.params.estimator_stale_ticks {
             Some((SafeCause::EstimatorStale, f64::from(self.stale_ticks)))
-        } else if !(i.lost_axis_error_rad <= self.params.lost_axis_limit_rad) {
+        } else if i.lost_axis_error_rad > self.params.lost_axis_limit_rad || !i.lost_axis_error_rad.is_finite() {
             // (A non-finite error is beyond any bound.)
             Some((SafeCause::LostAxisDrift, to_f64(i.lost_axis_error_rad)))
         } else if i.suspect_ticks > self.params.suspect_limit_ticks {

@@ -7,7 +7,7 @@
 use anyhow::Context;
 use nalgebra::UnitQuaternion;
 use vip_fsw::events::Event;
-use vip_fsw::{ActuatorCommand, BaselineController, FaultAwareController, SensorFrame, StrutDecision};
+use vip_fsw::{ActuatorCommand, BaselineController, Command, CommandCounters, FaultAwareController, Reject, SensorFrame, StrutDecision};
 use vip_model::VipConfig;
 use vip_msgs::{EVENT_CAPACITY, EventEntry, TelemetryMsg, health};
 
@@ -25,6 +25,16 @@ pub trait Controller {
     /// set tick and mode). The default: every strut healthy, no events (the baseline).
     fn telemetry(&mut self, out: &mut TelemetryMsg) {
         let _ = out;
+    }
+    /// Submits a ground command at `now_tick` (`vip_fsw::commands`): `None` if this
+    /// controller takes no commands (the baseline).
+    fn submit(&mut self, cmd: Command, now_tick: u64) -> Option<Result<(), Reject>> {
+        let _ = (cmd, now_tick);
+        None
+    }
+    /// The command counters, if the controller takes commands.
+    fn command_counters(&self) -> Option<CommandCounters> {
+        None
     }
 }
 
@@ -54,6 +64,11 @@ pub struct HostFaultAware {
 }
 
 impl HostFaultAware {
+    /// The controller inside.
+    pub fn controller(&self) -> &FaultAwareController<f64> {
+        &self.fsw
+    }
+
     /// The controller for `cfg` with `settings`.
     pub fn new(cfg: &VipConfig, settings: &FaultAwareSettings) -> anyhow::Result<Self> {
         let mut params = fault_aware_params::<f64>(cfg, settings.dither_n)?;
@@ -91,6 +106,14 @@ impl Controller for HostFaultAware {
 
     fn step(&mut self, frame: &SensorFrame<f64>) -> ActuatorCommand<f64> {
         self.fsw.step(frame)
+    }
+
+    fn submit(&mut self, cmd: Command, now_tick: u64) -> Option<Result<(), Reject>> {
+        Some(self.fsw.submit(cmd, now_tick))
+    }
+
+    fn command_counters(&self) -> Option<CommandCounters> {
+        Some(self.fsw.telemetry().commands)
     }
 
     fn telemetry(&mut self, out: &mut TelemetryMsg) {

@@ -3,7 +3,7 @@
 //! apply the target at the same point and report the same telemetry.
 
 use nalgebra::UnitQuaternion;
-use vip_fsw::{ActuatorCommand, SensorFrame};
+use vip_fsw::{ActuatorCommand, Command, CommandCounters, Reject, SensorFrame};
 use vip_msgs::TelemetryMsg;
 
 use crate::fsw::controllers::{Controller, controller};
@@ -25,6 +25,18 @@ impl HostFsw {
     /// The controller `scn` names.
     pub fn for_scenario(scn: &Scenario) -> anyhow::Result<Self> {
         Ok(Self::new(controller(scn.controller, &scn.config, &scn.fault_aware)?))
+    }
+
+    /// Submits a ground command at `now_tick`: where the in-process path hands a command
+    /// to the flight software (`FaultAwareController::submit`). `None` if the
+    /// controller takes no commands.
+    pub fn submit(&mut self, cmd: Command, now_tick: u64) -> Option<Result<(), Reject>> {
+        self.fsw.submit(cmd, now_tick)
+    }
+
+    /// The controller's command counters, if it takes commands.
+    pub fn command_counters(&self) -> Option<CommandCounters> {
+        self.fsw.command_counters()
     }
 
     /// One base tick: the target (passed on only when it changed, before the step of the

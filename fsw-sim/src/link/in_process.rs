@@ -1,7 +1,7 @@
 //! The flight software called directly, in the plant's process.
 
 use nalgebra::UnitQuaternion;
-use vip_fsw::{ActuatorCommand, SensorFrame};
+use vip_fsw::{ActuatorCommand, Command, CommandCounters, Reject, SensorFrame};
 use vip_msgs::TelemetryMsg;
 
 use crate::input::scenario::Scenario;
@@ -30,5 +30,13 @@ impl FswLink for InProcess {
 
     fn telemetry(&self) -> Option<&TelemetryMsg> {
         Some(&self.telemetry)
+    }
+
+    fn submit(&mut self, cmd: Command, now_tick: u64) -> anyhow::Result<Result<(), Reject>> {
+        self.fsw.submit(cmd, now_tick).ok_or_else(|| anyhow::anyhow!("the baseline controller takes no commands"))
+    }
+
+    fn command_counters(&self) -> Option<CommandCounters> {
+        self.fsw.command_counters()
     }
 }

@@ -51,7 +51,7 @@ pub mod timing;
 pub mod wire;
 
 use nalgebra::UnitQuaternion;
-use vip_fsw::{ActuatorCommand, SensorFrame};
+use vip_fsw::{ActuatorCommand, Command, CommandCounters, Reject, SensorFrame};
 
 pub use in_process::InProcess;
 
@@ -61,6 +61,20 @@ pub use in_process::InProcess;
 pub trait FswLink {
     /// The command for `frame` (tick `frame.tick`).
     fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>>;
+
+    /// Hands a ground command to the flight software at `now_tick`, before the exchange
+    /// of that tick: `Ok` with the flight software's answer (accepted, or refused with
+    /// its reason), an error if the link carries no commands (by default: only the
+    /// in-process link does so far).
+    fn submit(&mut self, cmd: Command, now_tick: u64) -> anyhow::Result<Result<(), Reject>> {
+        let _ = (cmd, now_tick);
+        anyhow::bail!("this flight-software link carries no commands")
+    }
+
+    /// The flight software's command counters, if the link reports them.
+    fn command_counters(&self) -> Option<CommandCounters> {
+        None
+    }
 
     /// The flight software's telemetry of the last exchange (mode, strut health, new
     /// events), if the link carries it.

@@ -10,6 +10,7 @@
 //!   metrics.rs      figures of merit, filtered online at the base tick
 //!   fault_metrics   detections, false alarms, end-stop contacts, lost axes
 //!   contacts        joint-limit and clearance contacts (configurations that have them)
+//!   commands.rs     the scenario's [[commands]] as the flight software's, sent at their ticks
 //!   summary.rs      summary.json (Summary, read and written by serde) and the verdict
 //! ```
 //!
@@ -27,6 +28,7 @@
 //! mechanisms of the scenario's fractures: the loop takes a [`Prepared`] scenario and
 //! calls no analysis while it runs.
 
+pub mod commands;
 pub mod contacts;
 pub mod fault_metrics;
 pub mod metrics;
@@ -53,7 +55,7 @@ use crate::link::{FswLink, InProcess};
 use fault_metrics::FaultTracker;
 use metrics::{Metrics, Rms};
 pub use prepare::Prepared;
-use summary::{FailureRecord, Summary, lost_axes_note, verdict};
+use summary::{CommandRecord, FailureRecord, ModeRecord, Summary, lost_axes_note, verdict};
 
 /// What the run records at an output tick: one row of the time series. Plain numbers,
 /// copied, so that handing one to a [`RowSink`] allocates nothing.
@@ -234,6 +236,11 @@ struct Loop<'a> {
     t_reached: f64,
     /// The scenario's environment and the bodies it acts on, if it has one.
     env: Option<(Environment, Bodies)>,
+    /// The scenario's commands with their times, s, and the next one to send.
+    script: Vec<(f64, vip_fsw::Command)>,
+    next_command: usize,
+    /// The mode reported with each change of it: time, s, and mode.
+    mode_history: Vec<(f64, vip_fsw::Mode)>,
 }
 
 impl<'a> Loop<'a> {
@@ -290,6 +297,9 @@ impl<'a> Loop<'a> {
             t_reached: 0.0,
             env: environment(scn, &plant),
             plant,
+            script: commands::script(scn)?,
+            next_command: 0,
+            mode_history: Vec::new(),
         })
     }
 
@@ -335,9 +345,25 @@ impl<'a> Loop<'a> {
     ) -> anyhow::Result<ControlFlow<String>> {
         if let (Some(s), Some(q)) = (self.scn.slew, self.slew_q)
             && t + 1e-9 >= s.at_s
-            && self.target != q
         {
+            // Once: a target command after the slew stands.
             self.target = q;
+            self.slew_q = None;
+        }
+        // The commands due, handed over before this tick's exchange to run at its step.
+        while let Some((at, c)) = self.script.get(self.next_command).copied()
+            && t + 1e-9 >= at
+        {
+            self.next_command += 1;
+            let accepted = match fsw.submit(c.at(tick), tick) {
+                Ok(r) => r.is_ok(),
+                Err(e) => return Ok(ControlFlow::Break(format!("command {} at {at} s: {e:#}", c.opcode))),
+            };
+            if accepted && c.opcode == vip_fsw::Opcode::Target as u8 {
+                // The figures follow the new target, as the flight software does.
+                let [w, x, y, z] = c.target_wxyz();
+                self.target = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+            }
         }
         // The loads at the plant's own clock, as the next step's first stage takes them.
         let tp = self.plant.time_s();
@@ -360,6 +386,9 @@ impl<'a> Loop<'a> {
         };
         self.rate_cmd = cmd.gimbal_rate_cmd_rad_s;
         self.strut_cmd = cmd.strut_force_cmd_n;
+        if self.mode_history.last().is_none_or(|(_, m)| *m != cmd.mode) {
+            self.mode_history.push((t, cmd.mode));
+        }
         if let Some(tm) = fsw.telemetry() {
             self.faults.telemetry(t, tm);
         }
@@ -503,6 +532,9 @@ impl<'a> Loop<'a> {
             realtime: fsw.realtime_summary(),
             environment: scn.environment.as_ref().map(summary::EnvironmentRecord::of),
             contacts: self.contacts.finish(),
+            mode_history: self.mode_history.iter().map(|(t, m)| ModeRecord { t_s: *t, mode: m.name().to_string() }).collect(),
+            // Only with commands: a run without them reads the same over every link.
+            commands: if scn.commands.is_empty() { None } else { fsw.command_counters().map(|c| CommandRecord::of(&c)) },
         }
     }
 }

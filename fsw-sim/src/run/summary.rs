@@ -145,6 +145,51 @@ pub struct Summary {
     /// Joint-limit and clearance contacts: only for configurations that model them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contacts: Option<crate::run::contacts::ContactFigures>,
+    /// The flight software's mode at the start and at each change: `[{"t_s", "mode"}]`
+    /// (`vip_fsw::Mode::name`).
+    #[serde(default)]
+    pub mode_history: Vec<ModeRecord>,
+    /// The flight software's command counters at the end: scenarios with `[[commands]]`
+    /// only (the in-process link reports them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commands: Option<CommandRecord>,
+}
+
+/// A mode the flight software entered, and when.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeRecord {
+    /// Time of the first command in the mode, s.
+    pub t_s: f64,
+    /// The mode (`vip_fsw::Mode::name`).
+    pub mode: String,
+}
+
+/// The command counters of the flight software (`vip_fsw::CommandCounters`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CommandRecord {
+    /// Commands accepted into the queue.
+    pub accepted: u32,
+    /// Commands refused, when submitted or when due.
+    pub rejected: u32,
+    /// Commands executed.
+    pub executed: u32,
+    /// The reason of the last refusal (`vip_fsw::Reject::name`), if any.
+    pub last_reject: Option<String>,
+    /// The command refused last (`vip_fsw::Opcode::name`), if any.
+    pub last_rejected_command: Option<String>,
+}
+
+impl CommandRecord {
+    /// The record of `c`.
+    pub fn of(c: &vip_fsw::CommandCounters) -> Self {
+        Self {
+            accepted: c.accepted,
+            rejected: c.rejected,
+            executed: c.executed,
+            last_reject: vip_fsw::Reject::from_code(c.last_reject).map(|r| r.name().to_string()),
+            last_rejected_command: vip_fsw::Opcode::from_code(c.last_reject_opcode).map(|o| o.name().to_string()),
+        }
+    }
 }
 
 /// The environment as the summary records it: the orbit (rate and period, and the
@@ -317,6 +362,8 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
         realtime: None,
         environment: None,
         contacts: None,
+        mode_history: Vec::new(),
+        commands: None,
     }
 }
 

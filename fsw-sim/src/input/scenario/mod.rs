@@ -43,6 +43,10 @@
 //! cmg = 2                     # CMG id, 1 to 4
 //! kind = "gimbal-stuck"       # gimbal-stuck, gimbal-rate-bias (value rad/s), rotor-stop
 //! at = 30.0                   #   (value: spin-down time constant, s, default 30)
+//! [[commands]]                # zero or more, fault-aware only (see `commands.rs`)
+//! at = 40.0
+//! command = "fdi-reset"       # fdi-reset, fdi-inhibit, sensor-reset, sensor-inhibit, mode,
+//! strut = 3                   #   dither, target, table-load; each with its own keys
 //! ```
 //!
 //! - `initial.attitude_error_deg` is a rotation vector about the bus axes (deg): the
@@ -53,7 +57,7 @@
 //!   target: at `slew.at` the target attitude becomes that rotation.
 //!
 //! Every key is required except `output_rate`, `[slew]`, `[fault_aware]`, `[[failures]]`,
-//! `[environment]`, `[[sensor_faults]]` and `[[cmg_failures]]`; unknown
+//! `[environment]`, `[[sensor_faults]]`, `[[cmg_failures]]` and `[[commands]]`; unknown
 //! keys are refused. Checks, each refused with a message naming the file, the key,
 //! the value (as written) and the reason, with the line and column when the key is in
 //! the file:
@@ -91,6 +95,7 @@
 //! checks; `error.rs` the errors.
 
 mod cmg_failures;
+mod commands;
 mod error;
 mod read;
 mod sensor_faults;
@@ -102,6 +107,7 @@ use vip_model::environment::Environment;
 use vip_model::failure::{Failure, FailureSchedule};
 use vip_model::{StrutModel, VipConfig};
 
+pub use self::commands::{COMMAND_NAMES, ScenarioCommand, ScheduledCommand, TableValues};
 pub use self::error::{InvalidScenario, ScenarioConfigError, ScenarioError};
 pub use self::read::{load_scenario, parse_scenario, parse_scenario_with_config};
 use crate::input::diagnostics::Places;
@@ -250,6 +256,8 @@ pub struct Scenario {
     pub sensor_faults: Vec<vip_model::sensors::SensorFault>,
     /// CMG failures (`[[cmg_failures]]`), in file order (at most one per CMG).
     pub cmg_failures: Vec<vip_model::cmg_failure::CmgFailure>,
+    /// Ground commands (`[[commands]]`), in file order.
+    pub commands: Vec<ScheduledCommand>,
     /// Where each value was written in the file, for checks after reading.
     places: Places,
 }

@@ -11,6 +11,7 @@ use vip_model::environment::{Environment, Orbit, PeriodicTorque};
 use vip_model::failure::{Failure, FailureError, FailureKind, FailureSchedule};
 
 use super::cmg_failures::{FileCmgFailure, cmg_failures};
+use super::commands::{FileCommand, commands};
 use super::sensor_faults::{FileSensorFault, sensor_faults};
 use super::{
     ControllerKind, DEFAULT_OUTPUT_RATE_HZ, Disturbances, EnvironmentSettings, FaultAwareSettings, Initial, InvalidScenario, Scenario,
@@ -44,6 +45,8 @@ struct FileScenario {
     sensor_faults: Vec<FileSensorFault>,
     #[serde(default)]
     cmg_failures: Vec<FileCmgFailure>,
+    #[serde(default)]
+    commands: Vec<FileCommand>,
 }
 
 #[derive(Deserialize)]
@@ -147,6 +150,14 @@ fn build(
     let environment = file.environment.as_ref().map(|e| environment(doc, e)).transpose()?;
     let sensor_faults = sensor_faults(&file.sensor_faults, file.duration, config.n_struts(), &|p, r| doc.invalid(p, "", r))?;
     let cmg_failures = cmg_failures(&file.cmg_failures, file.duration, config.cmg.gimbal_rate_limit_rad_s, &|p, r| doc.invalid(p, "", r))?;
+    let commands = commands(&file.commands, file.duration, config.n_struts(), &|p, r| doc.invalid(p, "", r))?;
+    if !commands.is_empty() && controller != ControllerKind::FaultAware {
+        return Err(doc.invalid(
+            &[key("commands"), Seg::Index(0), key("command")],
+            "",
+            "commands go to the fault-aware flight software: set controller = \"fault-aware\"",
+        ));
+    }
     if let Some(fa) = &file.fault_aware
         && let Some(s) = config.struts.iter().find(|s| fa.dither > s.params.actuator_force_limit_n)
     {
@@ -175,6 +186,7 @@ fn build(
         environment,
         sensor_faults,
         cmg_failures,
+        commands,
         places: doc.0.places(),
     })
 }
