@@ -115,8 +115,10 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
     let words = table.to_words();
     let mut script: Vec<(u64, Command)> = vec![
         (4000, Command::table_begin(1)),
-        (4000, Command::table_write(0, &words[..8])),
-        (4000, Command::table_write(8, &words[8..])),
+        (4000, Command::table_write(0, &words[..4])),
+        (4000, Command::table_write(4, &words[4..8])),
+        (4000, Command::table_write(8, &words[8..12])),
+        (4000, Command::table_write(12, &words[12..])),
         (4000, Command::table_commit(table.crc())),
         (6000, Command::safe()),
         (6500, Command::exit_safe(Mode::Degraded)),
@@ -160,7 +162,7 @@ fn fault_aware_step_allocates_nothing<T: RealField + Copy>() {
     assert_eq!(n, 0, "FaultAwareController::step allocated {n} times in {STEPS} calls");
     assert_eq!(ctl.telemetry().confirmed[0], Some(vip_fsw::FaultKind::Fractured), "the fracture was confirmed");
     let t = ctl.telemetry();
-    assert_eq!((t.commands.accepted, t.commands.executed, t.commands.rejected), (7, 7, 0), "{:?}", t.commands);
+    assert_eq!((t.commands.accepted, t.commands.executed, t.commands.rejected), (9, 9, 0), "{:?}", t.commands);
     assert_eq!(t.table_id, 1);
     assert_eq!(t.safe_ticks, 500, "safe mode ran from 6000 to 6500");
     assert!(

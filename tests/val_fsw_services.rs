@@ -181,8 +181,8 @@ fn val_table_load_bad_crc_refused_good_one_at_the_next_tick() {
     assert!((link.at(6001).kp_x - half[0]).abs() <= 1e-6 * half[0], "kp from the f32 table: {}", link.at(6001).kp_x);
     assert_eq!(link.fsw.telemetry().table_crc, crc);
     let c = s.commands.clone().unwrap();
-    // 2 loads x (begin, 2 writes, commit): 8 accepted, 7 executed, the bad commit refused.
-    assert_eq!((c.accepted, c.rejected, c.executed), (8, 1, 7));
+    // 2 loads x (begin, 4 writes, commit): 12 accepted, 11 executed, the bad commit refused.
+    assert_eq!((c.accepted, c.rejected, c.executed), (12, 1, 11));
     assert_eq!(c.last_reject.as_deref(), Some("table-crc"));
     assert_eq!(modes(&s), ["standby", "nominal"]);
 }

@@ -2,10 +2,10 @@
 //! the fixed-capacity queue with its counters, and the parameter table a command
 //! sequence loads.
 //!
-//! **Format.** A [`Command`] is plain numbers (`#[repr(C)]`, `Copy`, 48 bytes, no
+//! **Format.** A [`Command`] is plain numbers (`#[repr(C)]`, `Copy`, 32 bytes, no
 //! enums, no pointers), so it crosses a wire as it is: a time tag, an [`Opcode`] number,
 //! a one-byte argument (strut 1-based, sensor code, mode code, flag), a count, an offset
-//! and eight 32-bit words. The opcodes and the [`Reject`] codes are stable: a number
+//! and four 32-bit words. The opcodes and the [`Reject`] codes are stable: a number
 //! never changes meaning, a new command takes a new number.
 //!
 //! | opcode | `arg` | `words` |
@@ -17,9 +17,9 @@
 //! | 5 `ModeSafe`: enter safe mode | - | - |
 //! | 6 `ExitSafe`: leave safe mode for mode `arg` | 2 Nominal, 3 Degraded | - |
 //! | 7 `Dither`: the strut monitor's dither on (`count = 1`) or off (`count = 0`) | - | - |
-//! | 8 `Target`: the target attitude `q_inertial_from_target` | - | `[w, x, y, z]` as f64, each two words (low, high) |
+//! | 8 `Target`: the target attitude `q_inertial_from_target` | - | `[w, x, y, z]` as f32 bit patterns (0.01 arcsec of rounding) |
 //! | 9 `TableBegin`: open the staging table `words[0]` (its id) | - | id |
-//! | 10 `TableWrite`: `count` (1 to 8) words at word `offset` of the staging table | - | the words |
+//! | 10 `TableWrite`: `count` (1 to 4) words at word `offset` of the staging table | - | the words |
 //! | 11 `TableCommit`: check the staging table against CRC `words[0]` and stage it | - | CRC-32 |
 //!
 //! **Time tags.** `at_tick = 0` runs at the start of the next step; otherwise the
@@ -240,7 +240,7 @@ pub struct Command {
     /// First word of a table write.
     pub offset: u32,
     /// Payload.
-    pub words: [u32; 8],
+    pub words: [u32; 4],
 }
 
 impl Command {
@@ -289,18 +289,10 @@ impl Command {
         Self::new(Opcode::Dither, 0, u8::from(on))
     }
 
-    /// The target attitude `q_inertial_from_target`, `[w, x, y, z]`.
+    /// The target attitude `q_inertial_from_target`, `[w, x, y, z]` (sent as f32).
     pub fn target(q_wxyz: [f64; 4]) -> Self {
         let mut c = Self::new(Opcode::Target, 0, 0);
-        for (k, x) in q_wxyz.iter().enumerate() {
-            let bits = x.to_bits();
-            if let Some(w) = c.words.get_mut(2 * k) {
-                *w = (bits & 0xffff_ffff) as u32;
-            }
-            if let Some(w) = c.words.get_mut(2 * k + 1) {
-                *w = (bits >> 32) as u32;
-            }
-        }
+        c.words = q_wxyz.map(|x| (x as f32).to_bits());
         c
     }
 
@@ -311,10 +303,10 @@ impl Command {
         c
     }
 
-    /// Write `words` (at most 8; the rest ignored) at word `offset` of the staging table.
+    /// Write `words` (at most 4; the rest ignored) at word `offset` of the staging table.
     pub fn table_write(offset: u32, words: &[u32]) -> Self {
-        let n = words.len().min(8);
-        let mut c = Self::new(Opcode::TableWrite, 0, u8::try_from(n).unwrap_or(8));
+        let n = words.len().min(4);
+        let mut c = Self::new(Opcode::TableWrite, 0, u8::try_from(n).unwrap_or(4));
         c.offset = offset;
         for (d, s) in c.words.iter_mut().zip(words.iter()) {
             *d = *s;
@@ -330,12 +322,8 @@ impl Command {
     }
 
     /// The target quaternion of a `Target` command, `[w, x, y, z]`.
-    pub fn target_wxyz(&self) -> [f64; 4] {
-        core::array::from_fn(|k| {
-            let lo = self.words.get(2 * k).copied().unwrap_or(0);
-            let hi = self.words.get(2 * k + 1).copied().unwrap_or(0);
-            f64::from_bits(u64::from(lo) | (u64::from(hi) << 32))
-        })
+    pub fn target_wxyz(&self) -> [f32; 4] {
+        self.words.map(f32::from_bits)
     }
 
     /// The checks of the form (module docs), for a platform of `n_struts`: the opcode.
@@ -373,8 +361,8 @@ impl Command {
             Opcode::Dither => flag()?,
             Opcode::Target => {
                 let q = self.target_wxyz();
-                let n2: f64 = q.iter().map(|x| x * x).sum();
-                let unit = (n2 - 1.0).abs() <= 2.0 * crate::consts::QUATERNION_NORM_TOLERANCE;
+                let n2: f32 = q.iter().map(|x| x * x).sum();
+                let unit = (n2 - 1.0).abs() <= 2.0 * crate::consts::QUATERNION_NORM_TOLERANCE as f32;
                 if !q.iter().all(|x| x.is_finite()) || !unit {
                     return Err(Reject::BadValue);
                 }
@@ -382,7 +370,7 @@ impl Command {
             Opcode::TableBegin | Opcode::TableCommit => {}
             Opcode::TableWrite => {
                 let end = u64::from(self.offset).saturating_add(u64::from(self.count));
-                if self.count == 0 || self.count > 8 || end > PARAM_TABLE_WORDS as u64 {
+                if self.count == 0 || self.count > 4 || end > PARAM_TABLE_WORDS as u64 {
                     return Err(Reject::TableOffset);
                 }
             }
@@ -690,8 +678,8 @@ mod tests {
         assert_eq!(back.crc(), t.crc());
         let mut load = TableLoad::default();
         load.begin(7);
-        for (k, chunk) in w.chunks(8).enumerate() {
-            load.write(&Command::table_write(8 * k as u32, chunk)).unwrap();
+        for (k, chunk) in w.chunks(4).enumerate() {
+            load.write(&Command::table_write(4 * k as u32, chunk)).unwrap();
         }
         assert_eq!(load.commit::<f64>(t.crc()).map(|x| x.to_words()), Ok(w));
     }
@@ -701,25 +689,28 @@ mod tests {
         let t = table();
         let w = t.to_words();
         let mut load = TableLoad::default();
-        assert_eq!(load.write(&Command::table_write(0, &w[..8])), Err(Reject::TableNotOpen));
+        let write_all = |load: &mut TableLoad, w: &[u32]| {
+            for (k, chunk) in w.chunks(4).enumerate() {
+                load.write(&Command::table_write(4 * k as u32, chunk)).unwrap();
+            }
+        };
+        assert_eq!(load.write(&Command::table_write(0, &w[..4])), Err(Reject::TableNotOpen));
         assert_eq!(load.commit::<f64>(0).err(), Some(Reject::TableNotOpen));
         load.begin(7);
-        load.write(&Command::table_write(0, &w[..8])).unwrap();
+        load.write(&Command::table_write(0, &w[..4])).unwrap();
         assert_eq!(load.commit::<f64>(t.crc()).err(), Some(Reject::TableIncomplete));
         // A wrong CRC (one bit off).
         load.begin(7);
-        load.write(&Command::table_write(0, &w[..8])).unwrap();
-        load.write(&Command::table_write(8, &w[8..])).unwrap();
+        write_all(&mut load, &w);
         assert_eq!(load.commit::<f64>(t.crc() ^ 1).err(), Some(Reject::TableCrc));
         // A value out of range, with its right CRC.
         let mut bad = w;
         bad[4] = (-1.0f32).to_bits();
         load.begin(7);
-        load.write(&Command::table_write(0, &bad[..8])).unwrap();
-        load.write(&Command::table_write(8, &bad[8..])).unwrap();
+        write_all(&mut load, &bad);
         assert_eq!(load.commit::<f64>(crc32_words(&bad)).err(), Some(Reject::TableInvalid));
         // Beyond the table, in form.
-        assert_eq!(Command::table_write(10, &w[..8]).check(6), Err(Reject::TableOffset));
+        assert_eq!(Command::table_write(12, &w[..4]).check(6), Err(Reject::TableOffset));
         assert_eq!(Command::table_write(0, &[]).check(6), Err(Reject::TableOffset));
     }
 
@@ -742,14 +733,14 @@ mod tests {
         assert_eq!(Command::target([0.9, 0.0, 0.0, 0.0]).check(6), Err(Reject::BadValue));
         assert_eq!(Command::target([f64::NAN, 0.0, 0.0, 0.0]).check(6), Err(Reject::BadValue));
         let q = [0.5f64.sqrt(), 0.0, -(0.5f64.sqrt()), 0.0];
-        assert_eq!(Command::target(q).target_wxyz(), q);
+        assert_eq!(Command::target(q).target_wxyz(), q.map(|x| x as f32));
         for r in Reject::ALL {
             assert_eq!(Reject::from_code(r.code()), Some(r));
         }
         for o in Opcode::ALL {
             assert_eq!(Opcode::from_code(o as u8), Some(o));
         }
-        assert_eq!(core::mem::size_of::<Command>(), 48);
+        assert_eq!(core::mem::size_of::<Command>(), 32);
     }
 
     #[test]

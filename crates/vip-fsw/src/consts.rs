@@ -42,7 +42,7 @@ pub const EVENT_LOG_CAPACITY: usize = 16;
 /// flapping every tick takes 8 of the 1 000 entries a second it would otherwise take.
 pub const EVENT_THROTTLE_LIMIT: u16 = 8;
 /// The throttle's window, base ticks (1 s at 1 kHz).
-pub const EVENT_THROTTLE_WINDOW_TICKS: u64 = 1000;
+pub const EVENT_THROTTLE_WINDOW_TICKS: u32 = 1000;
 
 /// Commands the fault-aware controller queues (time-tagged or due at the next step);
 /// a command submitted to a full queue is refused (`Reject::QueueFull`). Eight hold a

@@ -364,6 +364,11 @@ impl<T: RealField + Copy> AttitudeEstimator<T> {
         }
     }
 
+    /// Whether [`Self::attitude`] has an estimate (without forming it).
+    pub fn has_estimate(&self) -> bool {
+        !matches!(self.status, EstimateStatus::NoEstimate | EstimateStatus::GyroStale) && self.anchor.is_some()
+    }
+
     /// The estimate as held, whatever its status.
     fn held(&self) -> Option<UnitQuaternion<T>> {
         self.anchor.map(|a| a * self.delta)

@@ -257,9 +257,10 @@ pub struct EventLog<T, const N: usize = EVENT_LOG_CAPACITY> {
 struct Throttle {
     /// Events of a code taken per window; 0: no throttling.
     limit: u16,
-    window_ticks: u64,
-    /// Start tick of each code's window, events taken in it, suppressed in all.
-    start: [u64; EVENT_CODES],
+    window_ticks: u32,
+    /// Start tick of each code's window (low 32 bits: windows are compared by wrapping
+    /// difference), events taken in it, suppressed in all.
+    start: [u32; EVENT_CODES],
     taken: [u16; EVENT_CODES],
     suppressed: [u32; EVENT_CODES],
     /// Their sum (telemetry reads it every tick).
@@ -285,7 +286,7 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
 
     /// An empty log taking at most `limit` non-critical events of one code per
     /// `window_ticks` ticks (module docs; `limit = 0` turns throttling off).
-    pub fn with_throttle(limit: u16, window_ticks: u64) -> Self {
+    pub fn with_throttle(limit: u16, window_ticks: u32) -> Self {
         let throttle =
             Throttle { limit, window_ticks, start: [0; EVENT_CODES], taken: [0; EVENT_CODES], suppressed: [0; EVENT_CODES], total: 0 };
         Self { buf: [Event::blank(); N], head: 0, len: 0, pushed: 0, overwritten: 0, drained: 0, critical_lost: 0, throttle }
@@ -316,8 +317,9 @@ impl<T: RealField + Copy, const N: usize> EventLog<T, N> {
         let (Some(start), Some(taken), Some(suppressed)) = (t.start.get_mut(k), t.taken.get_mut(k), t.suppressed.get_mut(k)) else {
             return true;
         };
-        if *taken == 0 || event.tick >= start.saturating_add(t.window_ticks) || event.tick < *start {
-            *start = event.tick;
+        let now = (event.tick & 0xffff_ffff) as u32;
+        if *taken == 0 || now.wrapping_sub(*start) >= t.window_ticks {
+            *start = now;
             *taken = 0;
         }
         if *taken >= t.limit {

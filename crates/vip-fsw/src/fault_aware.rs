@@ -208,6 +208,8 @@ pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     load: TableLoad,
     /// A table checked by a commit, activated at the start of the next step.
     staged: Option<ParamTable<T>>,
+    /// CMGs usable after the last CMG monitor step (in the steering, rotor spinning).
+    usable_cmgs: u8,
     telemetry: FaultAwareTelemetry<T>,
     /// The CMG monitor and the gimbal rates sent last tick (acting at this frame), rad/s.
     cmg: CmgFdi<T>,
@@ -267,6 +269,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             queue: CommandQueue::new(),
             load: TableLoad::default(),
             staged: None,
+            usable_cmgs: u8::try_from(NUM_CMGS).unwrap_or(u8::MAX),
             telemetry,
             cmg,
             gimbal_sent: [T::zero(); NUM_CMGS],
@@ -381,19 +384,18 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     /// What the mode manager judges by, from the state of the last step.
     fn mode_inputs(&self) -> ModeInputs<T> {
         let status = self.base.estimator().status();
-        let usage = self.cmg.usage();
-        let usable = usage.usable.iter().zip(usage.momentum_scale.iter()).filter(|(u, s)| **u && **s > T::zero()).count();
         ModeInputs {
-            estimate: self.base.estimator().attitude().is_some(),
+            estimate: self.base.estimator().has_estimate(),
             estimate_stale: matches!(status, EstimateStatus::StarStale | EstimateStatus::GyroStale),
             failures: self.telemetry.confirmed.iter().any(Option::is_some),
             suspect_ticks: self.suspect_ticks.iter().copied().max().unwrap_or(0),
             lost_axis_error_rad: if self.telemetry.n_lost_axes > 0 { self.telemetry.lost_axis_error_rad } else { T::zero() },
-            usable_cmgs: u8::try_from(usable).unwrap_or(u8::MAX),
+            usable_cmgs: self.usable_cmgs,
         }
     }
 
     /// Logs a mode transition.
+    #[inline(never)]
     fn log_transition(&mut self, tick: u64, t: &Transition) {
         let severity = if matches!(t.to, Mode::Degraded | Mode::Safe) { Severity::Critical } else { Severity::Info };
         self.log.push(Event::new(tick, severity, EventCode::ModeChange, NO_STRUT, [code_value(t.to as u8), code_value(t.from as u8)]));
@@ -404,6 +406,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     }
 
     /// Forgets strut index `i`'s latch and what was built on it (module docs).
+    #[inline(never)]
     fn reset_strut(&mut self, i: usize) {
         self.fdi.reset_strut(i);
         if let Some(x) = self.suspect_ticks.get_mut(i) {
@@ -440,6 +443,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     }
 
     /// Runs one command that came due at `tick`.
+    #[inline(never)]
     fn execute(&mut self, cmd: &Command, tick: u64) -> Result<(), Reject> {
         let op = cmd.check(self.table.n_struts)?;
         let idx = usize::from(cmd.arg).wrapping_sub(1);
@@ -480,7 +484,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             }
             Opcode::Dither => self.dither = cmd.count == 1,
             Opcode::Target => {
-                let [w, x, y, z] = cmd.target_wxyz().map(nalgebra::convert::<f64, T>);
+                let [w, x, y, z] = cmd.target_wxyz().map(|v| nalgebra::convert::<f64, T>(f64::from(v)));
                 self.base.set_target(UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)));
             }
             Opcode::TableBegin => self.load.begin(cmd.words[0]),
@@ -502,6 +506,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
     }
 
     /// The start of a step: the staged table, then the commands due at `tick`.
+    #[inline(never)]
     fn services(&mut self, tick: u64) {
         if let Some(t) = self.staged.take() {
             self.base.set_gains(PdGains { kp_nm: t.kp_nm, kd_nms: t.kd_nms });
@@ -651,7 +656,10 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         // The CMG monitor, and what it found for the next attitude tick's steering.
         let estimate = self.base.estimator().attitude().map(|q| (q, self.base.estimator().omega_bus_rad_s()));
         self.cmg.step(frame, &self.gimbal_sent, estimate, self.base.steering(), &mut self.log);
-        self.base.set_cmg_usage(self.cmg.usage());
+        let usage = self.cmg.usage();
+        let usable = usage.usable.iter().zip(usage.momentum_scale.iter()).filter(|(u, s)| **u && **s > T::zero()).count();
+        self.usable_cmgs = u8::try_from(usable).unwrap_or(u8::MAX);
+        self.base.set_cmg_usage(usage);
         self.gimbal_sent = cmd.gimbal_rate_cmd_rad_s;
         cmd
     }

@@ -1,6 +1,6 @@
 //! The scenario's `[[commands]]` as the flight software's commands (`vip_fsw::commands`),
 //! each with the time it is sent: a table load becomes its sequence (begin, writes of
-//! eight words, commit), its values laid over the boot table of the run's parameters.
+//! four words, commit), its values laid over the boot table of the run's parameters.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use vip_fsw::commands::{Command, PARAM_TABLE_WORDS, crc32_words};
@@ -76,8 +76,8 @@ pub fn script(scn: &Scenario) -> anyhow::Result<Vec<(f64, Command)>> {
             ScenarioCommand::TableLoad(v) => {
                 let (words, crc) = table_words(scn, &v)?;
                 out.push((t, Command::table_begin(v.id)));
-                for (k, chunk) in words.chunks(8).enumerate() {
-                    out.push((t, Command::table_write(8 * k as u32, chunk)));
+                for (k, chunk) in words.chunks(4).enumerate() {
+                    out.push((t, Command::table_write(u32::try_from(4 * k)?, chunk)));
                 }
                 out.push((t, Command::table_commit(crc)));
             }

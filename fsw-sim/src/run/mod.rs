@@ -361,7 +361,7 @@ impl<'a> Loop<'a> {
             };
             if accepted && c.opcode == vip_fsw::Opcode::Target as u8 {
                 // The figures follow the new target, as the flight software does.
-                let [w, x, y, z] = c.target_wxyz();
+                let [w, x, y, z] = c.target_wxyz().map(f64::from);
                 self.target = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
             }
         }

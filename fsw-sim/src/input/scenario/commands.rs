@@ -21,7 +21,7 @@
 //!
 //! A command takes only its keys (any other is refused, naming it), and every command
 //! needs the fault-aware controller. A `table-load` is sent as the flight software's
-//! sequence (begin, writes of eight words, commit). What the flight software then
+//! sequence (begin, writes of four words, commit). What the flight software then
 //! refuses (a wrong CRC, a mode change that does not apply) is counted in its command
 //! counters and in `summary.json`, not an error of the scenario.
 
