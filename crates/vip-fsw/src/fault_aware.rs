@@ -202,8 +202,11 @@ pub struct FaultAwareController<T, const LOG: usize = EVENT_LOG_CAPACITY> {
     /// Attitude period, s.
     period_s: T,
     modes: ModeManager<T>,
-    /// Base ticks each strut has been suspect in a row.
+    /// Base ticks each strut has been suspect in a row, and the longest of them.
     suspect_ticks: [u32; MAX_STRUTS],
+    longest_suspect: u32,
+    /// The failure set is not empty.
+    failures: bool,
     queue: CommandQueue,
     load: TableLoad,
     /// A table checked by a commit, activated at the start of the next step.
@@ -266,6 +269,8 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
             period_s: T::one() / params.base.rate_hz,
             modes: ModeManager::new(&params.modes),
             suspect_ticks: [0; MAX_STRUTS],
+            longest_suspect: 0,
+            failures: false,
             queue: CommandQueue::new(),
             load: TableLoad::default(),
             staged: None,
@@ -326,6 +331,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
                 continue;
             }
             *slot = Some(kind);
+            self.failures = true;
             if let Some(t) = self.telemetry.confirmed_tick.get_mut(i) {
                 *t = Some(tick);
             }
@@ -387,8 +393,8 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         ModeInputs {
             estimate: self.base.estimator().has_estimate(),
             estimate_stale: matches!(status, EstimateStatus::StarStale | EstimateStatus::GyroStale),
-            failures: self.telemetry.confirmed.iter().any(Option::is_some),
-            suspect_ticks: self.suspect_ticks.iter().copied().max().unwrap_or(0),
+            failures: self.failures,
+            suspect_ticks: self.longest_suspect,
             lost_axis_error_rad: if self.telemetry.n_lost_axes > 0 { self.telemetry.lost_axis_error_rad } else { T::zero() },
             usable_cmgs: self.usable_cmgs,
         }
@@ -421,6 +427,7 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         if let Some(x) = self.integrals.get_mut(i) {
             *x = T::zero();
         }
+        self.failures = self.telemetry.confirmed.iter().any(Option::is_some);
         // The lost axes of the fractures left.
         let n = usize::from(self.table.n_struts);
         let mut k = 0usize;
@@ -560,9 +567,12 @@ impl<T: RealField + Copy, const LOG: usize> FaultAwareController<T, LOG> {
         self.fdi.step(frame, &self.applied_n, &mut self.log);
         let decisions = self.fdi.decisions();
         self.reconfigure(frame.tick, &decisions);
+        let mut longest = 0u32;
         for (run, d) in self.suspect_ticks.iter_mut().zip(decisions.iter()) {
             *run = if *d == StrutDecision::Suspect { run.saturating_add(1) } else { 0 };
+            longest = longest.max(*run);
         }
+        self.longest_suspect = longest;
         let inputs = self.mode_inputs();
         if let Some(t) = self.modes.step(&inputs) {
             self.log_transition(frame.tick, &t);

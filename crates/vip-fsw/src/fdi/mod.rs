@@ -430,7 +430,8 @@ impl<T: RealField + Copy> StrutFdi<T> {
         let expected = tick.saturating_sub(HALF_FIT);
         let n = usize::from(self.params.n_struts);
         let mut blind = 0u64;
-        for (m, _) in self.monitors.iter().zip(self.inhibited.iter()).take(n).filter(|(m, off)| !m.latched() && !**off) {
+        let off = self.inhibited;
+        for (m, _) in self.monitors.iter().zip(off.iter()).take(n).filter(|(m, off)| !m.latched() && !**off) {
             let last = m.last_residual.unwrap_or(first);
             blind = blind.max(expected.saturating_sub(last));
         }
