@@ -128,6 +128,10 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
         realtime: None,
         environment: None,
         contacts: None,
+        mode_history: Vec::new(),
+        commands: None,
+        events_reported: 0,
+        events_lost: 0,
     }
 }
 

@@ -6,8 +6,10 @@
 //!
 //! ```text
 //!   fault_aware   FaultAwareController::step(&SensorFrame) -> ActuatorCommand, at the base rate:
-//!    |   |   \       the strut monitor every tick; on a confirmed failure the mode turns
-//!    |   |    \      Degraded and the law is reshaped; the FDI dither on the healthy struts
+//!    |   |   \       the strut monitor every tick; on a confirmed failure the law is reshaped;
+//!    |   |    \      the FDI dither on the healthy struts; submit(Command, tick) queues commands
+//!    |   |   modes, commands   the mode manager (one transition table, safe mode); ground
+//!    |   |                     commands, their counters, the CRC-checked parameter table
 //!    |   |   reconfig      gains table per fractured strut (from the ground), mechanism hold,
 //!    |   |                 the degraded torque law
 //!    |  fdi ----> events   strut FDI: sensor checks, force-law residual, windowed tests,
@@ -37,6 +39,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing))]
 
 pub mod cmg_fdi;
+pub mod commands;
 pub mod consts;
 pub mod controller;
 pub mod estimator;
@@ -45,6 +48,7 @@ pub mod fault_aware;
 pub mod fdi;
 pub mod frame;
 pub mod gyro_fdi;
+pub mod modes;
 pub mod params;
 pub mod reconfig;
 pub mod sensor_ref;
@@ -54,6 +58,7 @@ mod test_support;
 mod trig;
 
 pub use cmg_fdi::{CmgFdi, CmgFdiParamError, CmgFdiParams, CmgFdiTelemetry};
+pub use commands::{Command, CommandCounters, Opcode, ParamTable, Reject};
 pub use controller::{AttitudeContext, BaselineController, ControllerTelemetry, PdGains};
 pub use estimator::{AttitudeEstimator, EstimateStatus, EstimatorNotice, EstimatorTelemetry};
 pub use events::{Event, EventCode, EventLog, Severity};
@@ -61,6 +66,7 @@ pub use fault_aware::{FaultAwareController, FaultAwareError, FaultAwareParams, F
 pub use fdi::{FaultKind, FdiParamError, FdiParams, SensorFaultKind, StrutDecision, StrutFdi, StrutFdiParams, StrutReport};
 pub use frame::{ActuatorCommand, Mode, SensorFrame};
 pub use gyro_fdi::{GyroFdi, GyroFdiParamError, GyroFdiParams, GyroFdiTelemetry};
+pub use modes::{ModeManager, ModeParams, SafeCause};
 pub use params::{CmgParams, EstimatorLimits, FswParams, ParamError};
 pub use reconfig::{FractureGains, ReconfigError, ReconfigTable};
 pub use sensor_ref::{CmgFinding, SensorFinding, SensorRef};

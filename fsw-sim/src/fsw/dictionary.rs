@@ -1,19 +1,26 @@
-//! The ground dictionary: what a ground tool needs to decode the flight software's link
-//! without reading its source, generated from the code itself (in the spirit of F Prime's
-//! JSON dictionary): the wire messages with every field's type, offset and meaning (from
-//! [`crate::link::layout`]), the events with their stable ids and what their two numbers
-//! and their unit byte mean, and every enumeration a field or an event value carries
+//! The ground dictionary: what a ground tool needs to command the flight software and
+//! decode its link without reading its source, generated from the code itself (in the
+//! spirit of F Prime's JSON dictionary): the commands with their stable opcodes, their
+//! fields and what each means, the reject reasons and the parameter table's words; the
+//! wire messages with every field's type, offset and meaning (from
+//! [`crate::link::layout`]); the events with their stable ids and what their two numbers
+//! and their unit byte mean; and every enumeration a field or an event value carries
 //! (mode, strut health, fault kinds, sensor and CMG findings, sensor codes, estimator
-//! status), each listed by asking the code for the name of every possible wire value.
+//! status, safe causes, opcodes, reject reasons), each listed by asking the code for the
+//! name of every possible wire value.
 //!
 //! `fsw-sim dictionary` prints it; `docs/dictionary.json` is its committed rendering,
 //! kept fresh by `tests/dictionary.rs`.
 
+use std::mem::{offset_of, size_of};
+
 use serde::Serialize;
+use vip_fsw::commands::{Command, Opcode, PARAM_TABLE_WORDS, Reject};
 use vip_fsw::estimator::EstimateStatus;
 use vip_fsw::events::{EventCode, Severity};
 use vip_fsw::fdi::{FaultKind, SensorFaultKind};
 use vip_fsw::frame::Mode;
+use vip_fsw::modes::SafeCause;
 use vip_fsw::sensor_ref::{CmgFinding, SensorFinding, SensorRef};
 use vip_msgs::health;
 
@@ -27,6 +34,8 @@ pub struct Dictionary {
     pub metadata: Metadata,
     /// The enumerations, by name.
     pub enums: Vec<EnumDef>,
+    /// The ground commands.
+    pub commands: Commands,
     /// The events of the log.
     pub events: Vec<EventDef>,
     /// The wire messages (telemetry among them), in the link's order.
@@ -77,6 +86,36 @@ pub struct EventDef {
     pub values: [&'static str; 2],
 }
 
+/// The ground commands: the command's byte layout, each opcode, the parameter table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Commands {
+    /// `vip_fsw::commands::Command`: its size and fields (little-endian, `repr(C)`).
+    pub format: MessageDef,
+    /// Each opcode.
+    pub opcodes: Vec<OpcodeDef>,
+    /// The parameter table's words, in order (`table-write` loads them).
+    pub table_words: Vec<&'static str>,
+    /// How the table's CRC is computed.
+    pub table_crc: &'static str,
+}
+
+/// One opcode.
+#[derive(Debug, Clone, Serialize)]
+pub struct OpcodeDef {
+    /// Its stable number (`Command.opcode`).
+    pub opcode: u8,
+    /// Its name.
+    pub name: &'static str,
+    /// What it does.
+    pub does: &'static str,
+    /// What `arg` holds.
+    pub arg: &'static str,
+    /// What `count` holds.
+    pub count: &'static str,
+    /// What `offset` and `words` hold.
+    pub words: &'static str,
+}
+
 /// A wire message.
 #[derive(Debug, Clone, Serialize)]
 pub struct MessageDef {
@@ -114,15 +153,6 @@ pub struct FieldDef {
 /// Every code in `0..=255` a decoder knows, with its name.
 fn codes(name: impl Fn(u8) -> Option<String>) -> Vec<EnumValue> {
     (0..=u8::MAX).filter_map(|code| name(code).map(|name| EnumValue { code, name })).collect()
-}
-
-fn mode_name(m: Mode) -> &'static str {
-    match m {
-        Mode::Standby => "standby",
-        Mode::Baseline => "baseline",
-        Mode::Nominal => "nominal",
-        Mode::Degraded => "degraded",
-    }
 }
 
 fn health_name(code: u8) -> Option<&'static str> {
@@ -168,6 +198,75 @@ fn event_meaning(code: EventCode) -> (&'static str, [&'static str; 2]) {
             ("sensor (enum SensorRef)", ["finding (enum SensorFinding)", "the size of what was found, sensor units, or 0"])
         }
         EventCode::CmgFault => ("CMG, 1-based", ["finding (enum CmgFinding)", "the size of what was found, rad/s, or 0"]),
+        EventCode::SafeEntry => ("none (0)", ["cause (enum SafeCause)", "what tripped it: ticks, rad, or the CMGs left; 0 when commanded"]),
+        EventCode::CommandRejected => ("none (0)", ["opcode (enum Opcode)", "reason (enum Reject)"]),
+        EventCode::CommandExecuted => ("none (0)", ["opcode (enum Opcode)", "the command's arg: strut, sensor code, mode, flag"]),
+        EventCode::TableActivated => ("none (0)", ["table id", "its CRC-32, low 16 bits"]),
+    }
+}
+
+/// What an opcode does and what its fields hold (`vip_fsw::commands`' table):
+/// `(does, arg, count, words)`.
+fn opcode_meaning(o: Opcode) -> (&'static str, &'static str, &'static str, &'static str) {
+    const NONE: &str = "0";
+    match o {
+        Opcode::FdiReset => {
+            ("clear a strut's latched decision (the failure set, the law and the lost axis follow)", "strut, 1-based", NONE, NONE)
+        }
+        Opcode::FdiInhibit => ("a strut's monitor off or on", "strut, 1-based", "1 inhibit, 0 allow", NONE),
+        Opcode::SensorReset => ("clear a sensor's isolation", "sensor code (enum SensorRef)", NONE, NONE),
+        Opcode::SensorInhibit => {
+            ("a sensor never isolated, or again", "sensor code: bus gyro, up gyro, star tracker", "1 inhibit, 0 allow", NONE)
+        }
+        Opcode::ModeSafe => ("enter safe mode", NONE, NONE, NONE),
+        Opcode::ExitSafe => ("leave safe mode", "mode to enter: 2 nominal, 3 degraded (enum Mode)", NONE, NONE),
+        Opcode::Dither => ("the strut monitor's dither on or off", NONE, "1 on, 0 off", NONE),
+        Opcode::Target => ("a new target attitude q_inertial_from_target", NONE, NONE, "words[0..4]: w, x, y, z as f32 bit patterns"),
+        Opcode::TableBegin => ("open the staging parameter table", NONE, NONE, "words[0]: the table id"),
+        Opcode::TableWrite => {
+            ("write words of the staging table", NONE, "words to write, 1 to 4", "offset: first table word; words[0..count]: the values")
+        }
+        Opcode::TableCommit => {
+            ("check the staging table and activate it at the next tick boundary", NONE, NONE, "words[0]: the CRC-32 of the table")
+        }
+    }
+}
+
+/// The parameter table's words (`vip_fsw::commands`' table).
+const TABLE_WORDS: [&str; PARAM_TABLE_WORDS] = [
+    "table id (u32)",
+    "PD kp, bus x, N m (f32)",
+    "PD kp, bus y, N m (f32)",
+    "PD kp, bus z, N m (f32)",
+    "PD kd, bus x, N m s/rad (f32)",
+    "PD kd, bus y, N m s/rad (f32)",
+    "PD kd, bus z, N m s/rad (f32)",
+    "FDI energy threshold (f32)",
+    "FDI matched-filter threshold, sigmas (f32)",
+    "FDI debounce, ticks (u32)",
+    "safe condition: suspect limit, ticks (u32)",
+    "safe condition: estimator stale limit, ticks (u32)",
+    "safe condition: lost-axis limit, rad (f32)",
+    "safe mode's momentum limit, N m s (f32)",
+    "safe condition: fewest usable CMGs (u32)",
+];
+
+fn command_format() -> MessageDef {
+    let f = |name, ty: &str, count, offset, size, doc| FieldDef { name, ty: ty.to_string(), count, offset, size, doc };
+    MessageDef {
+        name: "Command",
+        type_name: "vip_fsw::commands::Command".to_string(),
+        size: size_of::<Command>(),
+        align: std::mem::align_of::<Command>(),
+        fields: vec![
+            f("at_tick", "u64", None, offset_of!(Command, at_tick), 8, "tick to run at; 0: the next step"),
+            f("opcode", "u8", None, offset_of!(Command, opcode), 1, "enum Opcode"),
+            f("arg", "u8", None, offset_of!(Command, arg), 1, "strut (1-based), sensor code or mode code (per opcode)"),
+            f("count", "u8", None, offset_of!(Command, count), 1, "flag (0 or 1) or word count (per opcode)"),
+            f("pad", "u8", None, offset_of!(Command, pad), 1, "zero"),
+            f("offset", "u32", None, offset_of!(Command, offset), 4, "first word of a table write"),
+            f("words", "u32", Some(4), offset_of!(Command, words), 16, "payload (per opcode)"),
+        ],
     }
 }
 
@@ -177,7 +276,7 @@ pub fn dictionary() -> Dictionary {
         EnumDef {
             name: "Mode",
             used_in: "CommandMsg.mode, TelemetryMsg.mode, mode-change values",
-            values: codes(|c| Mode::from_code(c).map(|m| mode_name(m).to_string())),
+            values: codes(|c| Mode::from_code(c).map(|m| m.name().to_string())),
         },
         EnumDef { name: "StrutHealth", used_in: "TelemetryMsg.strut_health", values: codes(|c| health_name(c).map(str::to_string)) },
         EnumDef { name: "Severity", used_in: "EventEntry.severity", values: codes(|c| severity_name(c).map(str::to_string)) },
@@ -207,11 +306,38 @@ pub fn dictionary() -> Dictionary {
             values: codes(|c| SensorRef::from_code(c).map(sensor_name)),
         },
         EnumDef {
+            name: "SafeCause",
+            used_in: "safe-entry values[0]",
+            values: codes(|c| SafeCause::from_code(c).map(|k| k.name().to_string())),
+        },
+        EnumDef {
+            name: "Opcode",
+            used_in: "Command.opcode, command events values[0]",
+            values: codes(|c| Opcode::from_code(c).map(|o| o.name().to_string())),
+        },
+        EnumDef {
+            name: "Reject",
+            used_in: "command-rejected values[1], the command counters' last reject",
+            values: codes(|c| Reject::from_code(c).map(|r| r.name().to_string())),
+        },
+        EnumDef {
             name: "EstimateStatus",
             used_in: "estimator-status values",
             values: codes(|c| EstimateStatus::from_code(c).map(|s| s.name().to_string())),
         },
     ];
+    let commands = Commands {
+        format: command_format(),
+        opcodes: Opcode::ALL
+            .iter()
+            .map(|&o| {
+                let (does, arg, count, words) = opcode_meaning(o);
+                OpcodeDef { opcode: o as u8, name: o.name(), does, arg, count, words }
+            })
+            .collect(),
+        table_words: TABLE_WORDS.to_vec(),
+        table_crc: "CRC-32 (IEEE 802.3: reflected, polynomial 0xEDB88320, initial and final XOR 0xFFFFFFFF) of the words' little-endian bytes",
+    };
     let events = EventCode::ALL
         .iter()
         .map(|&c| {
@@ -240,6 +366,7 @@ pub fn dictionary() -> Dictionary {
             byte_order: "little-endian",
         },
         enums,
+        commands,
         events,
         messages,
     }
@@ -264,7 +391,17 @@ mod tests {
         ids.dedup();
         assert_eq!(ids.len(), d.events.len(), "event ids repeat");
         let modes = &d.enums.iter().find(|e| e.name == "Mode").unwrap().values;
-        assert_eq!(modes.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(), ["standby", "baseline", "nominal", "degraded"]);
+        assert_eq!(modes.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(), ["standby", "baseline", "nominal", "degraded", "safe"]);
+        assert_eq!(d.commands.opcodes.len(), Opcode::ALL.len());
+        // The command's fields tile it, as a wire message's do.
+        let mut at = 0;
+        for f in &d.commands.format.fields {
+            assert_eq!(f.offset, at, "Command.{}", f.name);
+            at += f.size;
+        }
+        assert_eq!(at, d.commands.format.size);
+        // Every reject reason has a name.
+        assert_eq!(d.enums.iter().find(|e| e.name == "Reject").unwrap().values.len(), 14);
         // Every strut and CMG sensor of the largest platform has a code.
         let sensors = &d.enums.iter().find(|e| e.name == "SensorRef").unwrap().values;
         assert_eq!(sensors.len(), 3 + 2 * vip_msgs::MAX_STRUTS + 2 * vip_msgs::NUM_CMGS);
