@@ -9,10 +9,18 @@
 //! Input format (`docs/fuzzing.md`), a sequence of frames until the bytes run out:
 //!
 //! ```text
-//!   frame  = op flags field*35
-//!   op     = bits 0-2 tick: 0-3 next, 4 repeated, 5 back by u8, 6 forward by 1 + u16 (a gap),
-//!                           7 any u64;   bits 3-7: the frame is stepped again that many
-//!                           times (ticks one apart), so that windows fill on short inputs
+//!   frame  = op flags field*35 [command]    (the command when op's tick bits are 3)
+//!   op     = bits 0-2 tick: 0-2 next, 3 next with a command, 4 repeated, 5 back by u8,
+//!                           6 forward by 1 + u16 (a gap), 7 any u64;   bits 3-7: the frame
+//!                           is stepped again that many times (ticks one apart), so that
+//!                           windows fill on short inputs
+//!   command = sel opcode arg count offset:u8 word*4:u32     submitted before the frame
+//!            sel bits 0-1 time tag: 0 none, 1 tick + sel>>2, 2 tick - sel>>2 (expired),
+//!            3 any u64 (8 more bytes); opcode, arg, count as they come (any byte: unknown
+//!            opcodes, bad struts, bad flags); a `target` with count bit 7 set carries the
+//!            unit quaternion of its four words read as i32; a `table-commit` with count
+//!            bit 7 set carries the CRC-32 of the words this input wrote, so good tables
+//!            are activated too
 //!   flags  = bit 0 star, 1 bus gyro, 2 up gyro, 3 struts fresh;
 //!            bits 4-7: 0 the configured strut count, else that value minus one (0 to 14)
 //!   field  = tag payload: tag % 8 = 0-3 plausible (typical + spread * i8 / 127), 4 implausible
@@ -31,6 +39,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use nalgebra::RealField;
+use vip_fsw::commands::{Command, Opcode, PARAM_TABLE_WORDS, crc32_words};
 use vip_fsw::consts::{MAX_STRUTS, NUM_CMGS};
 use vip_fsw::events::Event;
 use vip_fsw::{FaultAwareController, FaultAwareParams, SensorFrame};
@@ -59,6 +68,9 @@ impl Bytes<'_> {
         self.0 = rest;
         Some(b)
     }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.array::<4>()?))
+    }
     fn array<const N: usize>(&mut self) -> Option<[u8; N]> {
         let (head, rest) = self.0.split_first_chunk::<N>()?;
         self.0 = rest;
@@ -75,6 +87,10 @@ struct Decoder {
     spread: [f64; FIELDS],
     previous: [f64; FIELDS],
     n_struts: u8,
+    /// The frame just decoded is followed by a command.
+    command_follows: bool,
+    /// The table words this input's `table-write`s staged, for a commit with the right CRC.
+    table: [u32; PARAM_TABLE_WORDS],
 }
 
 impl Decoder {
@@ -97,7 +113,16 @@ impl Decoder {
         put(&[0.1; NUM_CMGS], 0.1);
         put(&[0.0; NUM_CMGS], 0.1);
         let dt_s = 1.0 / f(p.base.base_rate_hz);
-        Self { tick: 0, dt_s, typical, spread, previous: typical, n_struts: p.fdi.n_struts }
+        Self {
+            tick: 0,
+            dt_s,
+            typical,
+            spread,
+            previous: typical,
+            n_struts: p.fdi.n_struts,
+            command_follows: false,
+            table: [0; PARAM_TABLE_WORDS],
+        }
     }
 
     fn value(&mut self, r: &mut Bytes<'_>, i: usize) -> Option<f64> {
@@ -138,6 +163,7 @@ impl Decoder {
     /// The next frame and how many times to step it (ticks one apart after the first).
     fn frame<T: RealField + Copy>(&mut self, r: &mut Bytes<'_>) -> Option<(SensorFrame<T>, u32)> {
         let op = r.u8()?;
+        self.command_follows = op & 7 == 3;
         self.tick = match op & 7 {
             0..=3 => self.tick.wrapping_add(1),
             4 => self.tick,
@@ -182,6 +208,43 @@ impl Decoder {
     }
 }
 
+impl Decoder {
+    /// A command to submit at `tick` (module note: `command`).
+    fn command(&mut self, r: &mut Bytes<'_>, tick: u64) -> Option<Command> {
+        let sel = r.u8()?;
+        let at_tick = match sel & 3 {
+            0 => 0,
+            1 => tick.saturating_add(u64::from(sel >> 2)),
+            2 => tick.saturating_sub(u64::from(sel >> 2)),
+            _ => u64::from_le_bytes(r.array::<8>()?),
+        };
+        let (opcode, arg, count, offset) = (r.u8()?, r.u8()?, r.u8()?, u32::from(r.u8()?));
+        let mut words = [0u32; 4];
+        for w in &mut words {
+            *w = r.u32()?;
+        }
+        let cmd = Command { at_tick, opcode, arg, count, pad: 0, offset, words };
+        if opcode == Opcode::Target as u8 && count & 0x80 != 0 {
+            let q = words.map(|w| f64::from(w as i32));
+            let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n > 0.0 {
+                return Some(Command::target(q.map(|x| x / n)).at(at_tick));
+            }
+        }
+        if opcode == Opcode::TableWrite as u8 {
+            for (i, w) in words.iter().take(usize::from(count.min(4))).enumerate() {
+                if let Some(slot) = self.table.get_mut(offset as usize + i) {
+                    *slot = *w;
+                }
+            }
+        }
+        if opcode == Opcode::TableCommit as u8 && count & 0x80 != 0 {
+            return Some(Command::table_commit(crc32_words(&self.table)).at(at_tick));
+        }
+        Some(cmd)
+    }
+}
+
 /// The bounds of the contract, from the parameters.
 struct Bounds {
     gimbal_rate_rad_s: f64,
@@ -208,18 +271,37 @@ fn drive<T: RealField + Copy>(p: &FaultAwareParams<T>, data: &[u8]) {
     let mut r = Bytes(data);
     let mut events = [Event::<T>::blank(); 4];
     while let Some((mut frame, repeats)) = decoder.frame::<T>(&mut r) {
+        if decoder.command_follows {
+            let Some(cmd) = decoder.command(&mut r, frame.tick) else { break };
+            submit(&mut ctl, cmd, frame.tick);
+        }
         for n in 0..=repeats {
             if n > 0 {
                 decoder.tick = decoder.tick.wrapping_add(1);
                 frame.tick = decoder.tick;
             }
-            // Commands (the controller's `submit`, being added separately) enter here as
-            // a second input stream: decode the commands due before this frame from
-            // their own bytes, submit them and check each answer; the frame's contract
-            // below does not change.
             let cmd = ctl.step(&frame);
             check(&bounds, &frame, &cmd);
             while ctl.drain_events(&mut events) > 0 {}
+        }
+    }
+}
+
+/// Submits `cmd` and checks the answer against the counters: an acceptance counts once
+/// in `accepted`, a refusal once in `rejected` with its reason as the last one.
+fn submit<T: RealField + Copy>(ctl: &mut FaultAwareController<T>, cmd: Command, now_tick: u64) {
+    let before = ctl.telemetry().commands;
+    let result = ctl.submit(cmd, now_tick);
+    let after = ctl.telemetry().commands;
+    match result {
+        Ok(()) => assert_eq!(
+            (after.accepted, after.rejected),
+            (before.accepted.saturating_add(1), before.rejected),
+            "accepted {cmd:?} not counted once"
+        ),
+        Err(why) => {
+            assert_eq!((after.accepted, after.rejected), (before.accepted, before.rejected.saturating_add(1)), "refused {cmd:?} ({why})");
+            assert_eq!(after.last_reject, why.code(), "the last reject of {cmd:?}");
         }
     }
 }
