@@ -215,3 +215,180 @@ fn val_no_false_alarm_in_a_slew_with_scale_factor_errors() {
     assert!(s.figures.stable);
     assert!(s.faults.false_alarms.is_empty(), "{:?}", s.faults.false_alarms);
 }
+
+/// The strut sensors' faults in the closed loop, every kind on a load cell and on a length
+/// encoder (strut 3; fault-aware controller, the reference platform in hold with noise and
+/// imbalance, seed 1, onset 2.0123 s, 8 s), and a damping loss: each case is isolated as
+/// that sensor's fault with the finding the table of `docs/fdi.md` gives, within its
+/// bound ([`Bound`], derived from the monitor's windows), or left alone where the
+/// physics says so; in every case no strut is blamed, no other unit is, and no axis is
+/// given up.
+mod strut_sensors {
+    use super::*;
+    use fsw_sim::fsw::fdi_params::fdi_params;
+    use vip_fsw::FdiParams;
+    use vip_model::sensors::{SensorFault, SensorFaultKind, SensorId};
+
+    const ONSET_S: f64 = 2.0123;
+    const END_S: f64 = 8.0;
+
+    fn run_case(sensor: Option<SensorFault>, failure: Option<Failure>) -> Summary {
+        let mut scn = scenario("nominal-fault-aware.toml");
+        scn.controller = ControllerKind::FaultAware;
+        scn.duration_s = END_S;
+        scn.sensor_faults = sensor.into_iter().collect();
+        scn.failures = failure.into_iter().collect();
+        run::run(&Prepared::new(scn).unwrap(), None, |_| {}).unwrap().summary
+    }
+
+    /// The latency bound of a case, from the monitor's parameters `p` (ticks at 1 kHz).
+    /// `chain` = first sample, a weak first residual, the fit's lag, the debounce and one
+    /// isolation round (`1 + 1 + 2 + (D - 1) + K = 12`, module docs of `vip_fsw::fdi`).
+    #[derive(Debug, Clone, Copy)]
+    enum Bound {
+        /// An invalid reading (a dropout's NaN, a dead encoder's zero out of range): its
+        /// first sample, 2 ticks.
+        FirstSample,
+        /// Exact repeats: the flatline count plus `chain`.
+        Flatline,
+        /// A constant offset: `chain`, a second round, then the slow window `N`.
+        Offset,
+        /// A drift of `v` (N/s through the load cell, or m/s times `k` through the encoder):
+        /// detected once the energy test passes, `W r^2 / sigma_j^2 > E_thr`, with `sigma_j`
+        /// the residual's noise and the law's tolerance at the strut's preload stretch,
+        /// `sigma_j^2 = sigma_r^2 + (dk p_max)^2` (the spring carries the preload, `k dl =
+        /// p`): `t_d = sqrt(E_thr / W) sigma_j / v`; then as `Offset`.
+        Ramp,
+        /// Noise or spikes: one second. Spikes arrive at 2 % of the samples (20 a second)
+        /// and the finding needs at most four rounds of them (the count of three single
+        /// spikes, or `max_inconclusive_rounds + 1` rounds); four or more in a second fail
+        /// to arrive with probability `e^-20 (1 + 20 + 200 + 1333) = 3.2e-6`. Noise of these
+        /// sizes trips every window (measured: each detection follows the clear before it
+        /// within 30 ms), so the four rounds take a few tens of ms (measured 52 and 166 ms);
+        /// the second leaves a factor of six.
+        Rounds,
+    }
+
+    struct Case {
+        sensor: &'static str,
+        kind: SensorFaultKind,
+        value: f64,
+        duration_s: f64,
+        /// The finding expected (`SensorFinding::name`).
+        finding: &'static str,
+        bound: Bound,
+    }
+
+    const fn case(sensor: &'static str, kind: SensorFaultKind, value: f64, duration_s: f64, finding: &'static str, bound: Bound) -> Case {
+        Case { sensor, kind, value, duration_s, finding, bound }
+    }
+
+    use Bound::*;
+    use SensorFaultKind::*;
+
+    /// Every kind on both strut sensor classes; noise `x30` is 0.3 N on the load cell and
+    /// 3 um on the encoder; spikes 3 N and 30 um (values inside the sensor-faults campaign's
+    /// ranges, the encoder's spike 300 sigma as the load cell's).
+    const CASES: [Case; 14] = [
+        case("load-cell-3", Dead, 0.0, 0.0, "dead", Flatline),
+        case("load-cell-3", Frozen, 0.0, 0.0, "frozen", Flatline),
+        case("load-cell-3", Bias, 0.5, 0.0, "bias", Offset),
+        case("load-cell-3", Drift, 0.5, 0.0, "drift", Ramp),
+        case("load-cell-3", Noisy, 30.0, 0.0, "noisy", Rounds),
+        case("load-cell-3", Dropout, 0.0, 0.2, "invalid", FirstSample),
+        case("load-cell-3", Spikes, 3.0, 0.0, "spikes", Rounds),
+        case("length-3", Dead, 0.0, 0.0, "dead", FirstSample),
+        case("length-3", Frozen, 0.0, 0.0, "frozen", Flatline),
+        case("length-3", Bias, 5e-6, 0.0, "bias", Offset),
+        case("length-3", Drift, 5e-6, 0.0, "drift", Ramp),
+        case("length-3", Noisy, 30.0, 0.0, "noisy", Rounds),
+        case("length-3", Dropout, 0.0, 0.2, "invalid", FirstSample),
+        case("length-3", Spikes, 30e-6, 0.0, "spikes", Rounds),
+    ];
+
+    fn bound_s(c: &Case, p: &FdiParams<f64>) -> f64 {
+        let chain = (1 + 1 + 2 + (p.debounce_ticks as usize - 1) + p.isolation_window_ticks) as f64;
+        let k = p.isolation_window_ticks as f64;
+        let n = f64::from(p.isolation.slow_window_ticks);
+        let dt = 1.0 / p.sample_rate_hz;
+        let ticks = match c.bound {
+            FirstSample => 2.0,
+            Flatline => f64::from(p.isolation.flatline_force_ticks.max(p.isolation.flatline_length_ticks)) + chain,
+            Offset => chain + k + n,
+            Ramp => {
+                let p_max = p.preload.pattern_n.iter().fold(0.0f64, |a, x| a.max(x.abs())) * (1.0 + p.preload.depth);
+                let sigma_j = (p.residual_sigma_n(2).powi(2) + (p.stiffness_tolerance * p_max).powi(2)).sqrt();
+                let v = if c.sensor.starts_with("length") { c.value * p.struts[2].stiffness_n_m } else { c.value };
+                let t_d = (p.energy_threshold / p.residual_window_ticks as f64).sqrt() * sigma_j / v;
+                t_d / dt + chain + k + n
+            }
+            Rounds => 1.0 / dt,
+        };
+        ticks * dt
+    }
+
+    /// No strut blamed, no other unit, no axis given up. (8 s from the 0.5 deg initial
+    /// error is too short for the summary's settling verdict; the isolation is what is judged.)
+    fn quiet_elsewhere(label: &str, s: &Summary, own: Option<&str>) -> Result<(), String> {
+        let f = &s.faults;
+        if !(f.detections.is_empty() && f.false_alarms.is_empty()) {
+            return Err(format!("{label}: strut alarms {:?} {:?}", f.detections, f.false_alarms));
+        }
+        if !f.unit_false_alarms.is_empty() || f.sensor_detections.iter().any(|d| Some(d.sensor.as_str()) != own) {
+            return Err(format!("{label}: other units blamed {:?} {:?}", f.unit_false_alarms, f.sensor_detections));
+        }
+        if !f.lost_axes.is_empty() {
+            return Err(format!("{label}: an axis given up {:?}", f.lost_axes));
+        }
+        Ok(())
+    }
+
+    fn check(c: &Case, p: &FdiParams<f64>) -> Result<(), String> {
+        let sensor = SensorId::parse(c.sensor).unwrap();
+        let fault = SensorFault { sensor, kind: c.kind, at_s: ONSET_S, value: c.value, duration_s: c.duration_s };
+        let s = run_case(Some(fault), None);
+        let label = format!("{} {}", c.sensor, c.kind.name());
+        let det = s.faults.sensor_detections.iter().find(|d| d.sensor == c.sensor);
+        let bound = bound_s(c, p);
+        println!(
+            "{label:>22}: {:?} after {:.1} ms (bound {:.1} ms)",
+            det.map(|d| d.kind.as_str()),
+            det.map_or(f64::NAN, |d| (d.detected_s - ONSET_S) * 1e3),
+            bound * 1e3
+        );
+        quiet_elsewhere(&label, &s, Some(c.sensor))?;
+        let Some(d) = det else { return Err(format!("{label}: not isolated")) };
+        if d.kind != c.finding {
+            return Err(format!("{label}: isolated as {}, not {}", d.kind, c.finding));
+        }
+        if d.detected_s - ONSET_S > bound {
+            return Err(format!("{label}: after {:.4} s, bound {bound:.4} s", d.detected_s - ONSET_S));
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn val_strut_sensor_faults_are_isolated() {
+        let scn = scenario("nominal-fault-aware.toml");
+        let p = fdi_params::<f64>(&scn.config, scn.fault_aware.dither_n);
+        let failed: Vec<String> = CASES.iter().filter_map(|c| check(c, &p).err()).collect();
+        assert!(failed.is_empty(), "{failed:#?}");
+    }
+
+    /// Damping loss in hold: the residual it leaves is `-phi c l'`, and the strut moves at
+    /// `l' ~ p' / k` under the preload's modulation (0.94 N/s at most, 9.4e-6 m/s), at the
+    /// dither and at the rotors' line (together about 2e-3 N through `c`), against
+    /// `sigma_r = 0.0126 N` a sample: no detection test sees it, and nothing is blamed, no
+    /// axis given up (`docs/fdi.md`: what a slow regression on `l'` would need). Also the
+    /// nominal run: nothing at all.
+    #[test]
+    fn val_damping_loss_in_hold_is_quiet() {
+        for (label, failure) in
+            [("damping loss 90 %", Some(Failure::degraded(3, FailureKind::DampingLoss, ONSET_S, 0.9, None))), ("nominal", None)]
+        {
+            let s = run_case(None, failure);
+            println!("{label}: detections {:?}, sensors {:?}", s.faults.detections, s.faults.sensor_detections);
+            quiet_elsewhere(label, &s, None).unwrap();
+        }
+    }
+}

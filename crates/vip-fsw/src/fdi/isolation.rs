@@ -48,8 +48,8 @@
 use nalgebra::{Matrix3, Matrix4, RealField, Vector3, Vector4};
 
 use super::kinds::{FaultKind, StrutDecision};
-use super::params::FdiParams;
-use super::window::{ResidualSample, Ring};
+use super::params::{FdiParams, chi_square_bound};
+use super::window::{RAW_LEN, RawSample, ResidualSample, Ring};
 use super::{Monitor, c, from_usize};
 use crate::consts::FDI_MAX_WINDOW;
 use crate::events::{Event, EventCode, Severity};
@@ -82,6 +82,13 @@ pub(crate) struct Isolation<T> {
     /// Largest single energy term and the sum of them (a spike dominates its window).
     max_q: T,
     sum_q: T,
+    /// The encoder's second differences `d2 = l_j - 2 l_(j-1) + l_(j-2)` over consecutive
+    /// raw samples (the round's and the raw window's at its start): the last two lengths
+    /// with their ticks, `sum d2^2`, the largest `d2^2` and the count, m^2.
+    len_prev: [Option<(u64, T)>; 2],
+    sum_d2: T,
+    max_d2: T,
+    n_d2: usize,
 }
 
 impl<T: RealField + Copy> Isolation<T> {
@@ -104,7 +111,37 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_r2: z,
             max_q: z,
             sum_q: z,
+            len_prev: [None, None],
+            sum_d2: z,
+            max_d2: z,
+            n_d2: 0,
         }
+    }
+
+    /// A new round seeded with the raw window's lengths (a spike of the encoder a few
+    /// ticks before the detection is still in it).
+    pub(crate) fn seeded(raw: &Ring<RawSample<T>, RAW_LEN>) -> Self {
+        let mut iso = Self::new();
+        for s in raw.newest(RAW_LEN) {
+            iso.add_length(s.tick, s.dl);
+        }
+        iso
+    }
+
+    /// One raw encoder sample `l - l0` of base tick `tick`: its second difference with the
+    /// two before it, if they are the two ticks before (a lost sample breaks the chain).
+    pub(crate) fn add_length(&mut self, tick: u64, dl: T) {
+        if let [Some((t1, l1)), Some((t2, l2))] = self.len_prev {
+            if t1.saturating_add(1) == tick && t2.saturating_add(2) == tick {
+                let d2 = dl - l1 - l1 + l2;
+                let q = d2 * d2;
+                self.sum_d2 += q;
+                self.max_d2 = self.max_d2.max(q);
+                self.n_d2 = self.n_d2.saturating_add(1);
+            }
+        }
+        let [newest, _] = self.len_prev;
+        self.len_prev = [Some((tick, dl)), newest];
     }
 
     /// One new residual sample, with the length `l - l0` of its centre sample (a lost
@@ -373,8 +410,11 @@ pub(crate) fn decide<T: RealField + Copy>(
     }
     // The passive law fits and the healthy one does not, under the same variances: with
     // the law's tolerance large (a manoeuvre stretches the struts) both fit, and nothing
-    // is concluded from it.
-    if passive_stat < ip.passive_law_threshold && iso.sum_h2 > ip.passive_law_threshold {
+    // is concluded from it. And the residual carries the dither: a lost actuator's is all
+    // of `u`, while an offset near the strut's preload (a load cell's bias of 0.5 N
+    // against a 0.5 N command) fits the passive law as well once the tolerance's variance
+    // has swallowed the dither's +/- A / sqrt 2, but does not follow it.
+    if passive_stat < ip.passive_law_threshold && iso.sum_h2 > ip.passive_law_threshold && held.dither {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
     if frozen && held.dither {
@@ -383,7 +423,13 @@ pub(crate) fn decide<T: RealField + Copy>(
     if held.line || held.dither {
         return Outcome::Inconclusive;
     }
-    // The residual does not carry the actuator's force: a sensor or a passive law.
+    // The residual does not carry the actuator's force: a sensor or a passive law. A
+    // round whose residual is within the noise has nothing to explain (the spikes that
+    // tripped the detection have passed): not an offset for the slow regression.
+    let (x, one) = (p.tail_exponent, T::one());
+    if iso.sum_q < chi_square_bound(iso.n, x, one) {
+        return Outcome::Inconclusive;
+    }
     let offset_stat = iso.residual_scatter();
     if offset_stat < ip.offset_threshold {
         return Outcome::StartSlow;
@@ -392,13 +438,25 @@ pub(crate) fn decide<T: RealField + Copy>(
         return Outcome::Inconclusive;
     }
     // Scatter without the actuator's signature, round after round: a noisy sensor. The
-    // encoder's if the length scatters beyond its noise, else the load cell's; a single
-    // dominant sample makes it spikes.
-    let spikes = iso.max_q > iso.sum_q * c(0.5);
-    let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+    // encoder's if its second differences exceed their noise (`var d2 = 6 sigma_l^2`;
+    // neighbouring ones correlate by -2/3 and 1/6, which the inflation covers as it does
+    // the residual's), else the load cell's. Spikes if one outlier dominates: its
+    // footprint (`d2` of `s`, `-2 s`, `s`: 1.5 times the largest square; one residual
+    // term) taken out, the rest is within the nominal noise.
     let i = strut.saturating_sub(1);
-    let sensor = if length_stat > p.frozen_length_threshold { SensorRef::Length(i) } else { SensorRef::LoadCell(i) };
-    Outcome::Sensor(sensor, finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
+    let var_d2 = c::<T>(6.0) * sigma_l * sigma_l;
+    let (d2, d2_max) = (iso.sum_d2 / var_d2, iso.max_d2 / var_d2);
+    if iso.n_d2 > 0 && d2 > chi_square_bound(iso.n_d2, x, p.correlation_inflation) {
+        let rest = d2 - d2_max * c(1.5);
+        let spikes =
+            d2_max > chi_square_bound(1, x, p.correlation_inflation) && rest < chi_square_bound(iso.n_d2.saturating_sub(3).max(1), x, one);
+        let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+        let sigma = (iso.sum_d2 / (c::<T>(6.0) * from_usize::<T>(iso.n_d2))).sqrt();
+        return Outcome::Sensor(SensorRef::Length(i), finding, sigma);
+    }
+    let spikes = iso.max_q > p.energy_threshold && iso.sum_q - iso.max_q < chi_square_bound(iso.n.saturating_sub(1).max(1), x, one);
+    let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+    Outcome::Sensor(SensorRef::LoadCell(i), finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
 }
 
 /// The slow regression's decision (module docs), once its window is full.

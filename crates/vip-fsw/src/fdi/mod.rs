@@ -139,12 +139,16 @@ use nalgebra::RealField;
 pub use kinds::{FaultKind, FdiTelemetry, SensorFaultKind, StrutDecision, StrutReport};
 pub use params::{DitherParams, FdiParamError, FdiParams, IsolationParams, PreloadParams, StrutFdiParams, chi_square_bound};
 
-use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, MAX_STRUTS};
+use crate::consts::{DITHER_TABLE_TICKS, FDI_MAX_WINDOW, FDI_RATE_FIT_LEN, MAX_STRUTS};
 use crate::events::{Event, EventCode, EventLog, NO_STRUT, Severity};
 use crate::frame::SensorFrame;
 use crate::sensor_ref::{SensorFinding, SensorRef};
 use isolation::{Isolation, Outcome, Slow, decide, decide_slow, latch};
 use window::{HALF_FIT, RAW_LEN, RawSample, ResidualNoise, ResidualSample, Ring, residual, saturate};
+
+/// Residuals from the one judged as a load cell's spike to the newest: it and the
+/// `HALF_FIT` after it, the last fits that hold its sample.
+const SPIKE_LAG: usize = FDI_RATE_FIT_LEN / 2 + 1;
 
 pub(crate) fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
@@ -587,20 +591,29 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 None => {}
             }
             let tripped = exceed == Some(true);
-            // A load cell's spike: one residual term beyond the whole window's threshold.
-            // Only against a full, otherwise quiet window: a failure present from the first
-            // samples (or since a restart) is large on every sample, not a spike.
+            // A load cell's spike: one residual term beyond the whole window's threshold,
+            // judged once the two residuals after it are in, against a full window that is
+            // otherwise quiet (a failure present from the first samples, or since a restart,
+            // is large on every sample). An encoder's spike moves every fit that holds the
+            // sample (`-(k/M + (c/dt) t/S_tt) s` at offsets `t = -2..2`: four of five terms
+            // large), so its window is never otherwise quiet. Counted while the strut is
+            // judged, suspect too (a pair of spikes in one window trips the detection).
             let full = m.res.buf.len() >= p.residual_window_ticks;
-            let spike = full && exceed == Some(false) && newest.iter().flatten().any(|r| r.q > p.energy_threshold);
-            if spike && ip.spike_count > 0 && m.report.decision == StrutDecision::Healthy {
+            let judged = matches!(m.report.decision, StrutDecision::Healthy | StrutDecision::Suspect);
+            let back = m.next_centre.and_then(|n| n.checked_sub(HALF_FIT.saturating_add(1)));
+            let spike = if full && judged && exceed == Some(false) && ip.spike_count > 0 {
+                m.res.newest(SPIKE_LAG).next().filter(|r| Some(r.tick) == back && r.q > p.energy_threshold).copied()
+            } else {
+                None
+            };
+            if let Some(s) = spike {
                 if m.spikes == 0 || tick.saturating_sub(m.spike_first_tick) > u64::from(ip.slow_window_ticks) {
                     m.spikes = 0;
                     m.spike_first_tick = tick;
                 }
                 m.spikes = m.spikes.saturating_add(1);
                 if m.spikes >= ip.spike_count {
-                    let v = newest.iter().flatten().last().map_or(T::zero(), |r| r.r);
-                    events[2] = Some(Self::sensor_finding(m, SensorRef::LoadCell(idx), SensorFinding::Spikes, v, tick));
+                    events[2] = Some(Self::sensor_finding(m, SensorRef::LoadCell(idx), SensorFinding::Spikes, s.r, tick));
                 }
             }
             if exceed.is_some() {
@@ -613,7 +626,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                 StrutDecision::Healthy if m.exceed >= p.debounce_ticks => {
                     m.report.decision = StrutDecision::Suspect;
                     m.report.detected_tick = Some(tick);
-                    m.iso = Isolation::new();
+                    m.iso = Isolation::seeded(&m.raw);
                     m.slow = None;
                     Some(Event::new(tick, Severity::Warning, EventCode::FaultDetected, id, [m.report.energy, m.report.matched]))
                 }
@@ -634,6 +647,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                             for res in newest.iter().flatten() {
                                 m.iso.add(res);
                             }
+                            m.iso.add_length(tick, dl);
                             decide(m, p, sigma_l, id, flat, platform_moves)
                         }
                     };
@@ -648,7 +662,7 @@ impl<T: RealField + Copy> StrutFdi<T> {
                             None
                         }
                         Outcome::Inconclusive => {
-                            m.iso = Isolation::new();
+                            m.iso = Isolation::seeded(&m.raw);
                             m.slow = None;
                             m.inconclusive = m.inconclusive.saturating_add(1);
                             if m.exceed == 0 {
