@@ -251,7 +251,8 @@ mod strut_sensors {
         FirstSample,
         /// Exact repeats: the flatline count plus `chain`.
         Flatline,
-        /// A constant offset: `chain`, a second round, then the slow window `N`.
+        /// A constant offset: `chain`, up to two more rounds (the first may still hold the
+        /// onset's transient), then the slow window `N`.
         Offset,
         /// A drift of `v` (N/s through the load cell, or m/s times `k` through the encoder):
         /// detected once the energy test passes, `W r^2 / sigma_j^2 > E_thr`, with `sigma_j`
@@ -264,8 +265,8 @@ mod strut_sensors {
         /// spikes, or `max_inconclusive_rounds + 1` rounds); four or more in a second fail
         /// to arrive with probability `e^-20 (1 + 20 + 200 + 1333) = 3.2e-6`. Noise of these
         /// sizes trips every window (measured: each detection follows the clear before it
-        /// within 30 ms), so the four rounds take a few tens of ms (measured 52 and 166 ms);
-        /// the second leaves a factor of six.
+        /// within 30 ms), so the four rounds take a few tens of ms (measured 52 and 86 ms);
+        /// the second leaves a factor of eleven.
         Rounds,
     }
 
@@ -314,13 +315,13 @@ mod strut_sensors {
         let ticks = match c.bound {
             FirstSample => 2.0,
             Flatline => f64::from(p.isolation.flatline_force_ticks.max(p.isolation.flatline_length_ticks)) + chain,
-            Offset => chain + k + n,
+            Offset => chain + 2.0 * k + n,
             Ramp => {
                 let p_max = p.preload.pattern_n.iter().fold(0.0f64, |a, x| a.max(x.abs())) * (1.0 + p.preload.depth);
                 let sigma_j = (p.residual_sigma_n(2).powi(2) + (p.stiffness_tolerance * p_max).powi(2)).sqrt();
                 let v = if c.sensor.starts_with("length") { c.value * p.struts[2].stiffness_n_m } else { c.value };
                 let t_d = (p.energy_threshold / p.residual_window_ticks as f64).sqrt() * sigma_j / v;
-                t_d / dt + chain + k + n
+                t_d / dt + chain + 2.0 * k + n
             }
             Rounds => 1.0 / dt,
         };
@@ -389,6 +390,32 @@ mod strut_sensors {
             let s = run_case(None, failure);
             println!("{label}: detections {:?}, sensors {:?}", s.faults.detections, s.faults.sensor_detections);
             quiet_elsewhere(label, &s, None).unwrap();
+        }
+    }
+
+    /// The passive-law losses in the same hold: a lost actuator within 20 ms (the
+    /// detection chain plus an isolation round, as fractured and stuck), a stiffness loss
+    /// of 50 % within the `Offset` bound of the sensor matrix; nothing else blamed.
+    #[test]
+    fn val_passive_law_losses_in_hold() {
+        let scn = scenario("nominal-fault-aware.toml");
+        let p = fdi_params::<f64>(&scn.config, scn.fault_aware.dither_n);
+        let slow_s = (12.0 + 2.0 * p.isolation_window_ticks as f64 + f64::from(p.isolation.slow_window_ticks)) / p.sample_rate_hz;
+        for (failure, bound_s) in [
+            (Failure::new(3, FailureKind::ActuatorLost, ONSET_S), 0.020),
+            (Failure::degraded(3, FailureKind::StiffnessLoss, ONSET_S, 0.5, None), slow_s),
+        ] {
+            let s = run_case(None, Some(failure));
+            let label = failure.kind.name();
+            println!("{label}: detections {:?}, false alarms {:?}", s.faults.detections, s.faults.false_alarms);
+            let ok = s.faults.detections.len() == 1
+                && s.faults.detections[0].strut == 3
+                && s.faults.detections[0].kind == label
+                && s.faults.detections[0].latency_ms <= bound_s * 1e3
+                && s.faults.false_alarms.is_empty()
+                && s.faults.sensor_detections.is_empty()
+                && s.faults.unit_false_alarms.is_empty();
+            assert!(ok, "{label}: {:?}", s.faults);
         }
     }
 }

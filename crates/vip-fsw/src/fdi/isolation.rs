@@ -11,7 +11,19 @@
 //!   A     = sum (r - u)^2 / sigma_r^2               passive law holds   -> actuator lost
 //!   O     = sum (r - r_bar)^2 / sigma_r^2           constant residual   -> slow regression
 //!   Lv    = sum (l - l_bar)^2 / sigma_l^2           frozen length       -> stuck
+//!   D2    = sum d2^2 / (6 sigma_l^2)                encoder at fault    -> length noisy / spikes
 //! ```
+//!
+//! (`d2 = l_j - 2 l_(j-1) + l_(j-2)` over consecutive raw samples, the round's and the raw
+//! window's at its start: an encoder's spike a few ticks before the detection is in it.
+//! White noise gives `var d2 = 6 sigma_l^2`; neighbours correlate by -2/3 and 1/6, which
+//! raises the variance of the sum by 1.9, within the residual thresholds' `alpha = 2`.)
+//!
+//! A lost actuator: the passive law fits (`A` small) and `r - u` scatters about its mean
+//! within the sensors' noise alone (`sum (a - a_w)^2 / v_j` below the offset threshold,
+//! `a = r - u`: the dither is in the residual, all of it); a round whose energy `sum r^2 / sigma_j^2` is
+//! within its chi-square bound (`alpha = 1`) is quiet and ends inconclusive, it does not
+//! start the slow regression.
 //!
 //! Stuck needs `Lv` within the noise and a second sign that the strut is a rigid link:
 //!
@@ -31,7 +43,11 @@
 //!   marks the strut held.
 //!
 //! A load cell's noise or spikes on a quiet platform are white: neither test passes but
-//! at that tail probability per round, and the rounds end as the sensor's finding.
+//! at that tail probability per round, and the rounds end as the sensor's finding: the
+//! encoder's if `D2` passes its bound, else the load cell's; spikes if one outlier carries
+//! the round (for the encoder: its footprint `s, -2 s, s`, 1.5 times the largest `d2^2`,
+//! taken out, the rest within the nominal noise; for the load cell: one term above the
+//! detection's energy threshold, the rest within the noise), noisy otherwise.
 //!
 //! The slow regression over `N` samples, `r_j = a + b t_j + g p_j` (`p_j` the preload
 //! acting at the sample: a command, so without the encoder's noise, which in the measured
@@ -66,8 +82,11 @@ pub(crate) struct Isolation<T> {
     pub(crate) sum_x2: T,
     /// `sum (r - u)^2 / sigma_j^2` (each sample's own variance).
     sum_a2: T,
-    /// `sum r^2 / sigma_j^2`: the healthy law's statistic under the same variances.
-    sum_h2: T,
+    /// `sum (r - u - ref_a) / v_j` and `sum (r - u - ref_a)^2 / v_j` (`v_j` as below,
+    /// `ref_a` the first sample's `r - u`): the passive-law residual's scatter.
+    ref_a: T,
+    sum_wa: T,
+    sum_wa2: T,
     /// Weighted residual sums about `ref_r`: `sum 1/v_j`, `sum x/v_j`, `sum x^2/v_j`
     /// (`x = r - ref_r`, `v_j` the sensors' and the fit's variance of sample `j`), and
     /// `sum v_j` (their mean).
@@ -101,7 +120,9 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_x: z,
             sum_x2: z,
             sum_a2: z,
-            sum_h2: z,
+            ref_a: z,
+            sum_wa: z,
+            sum_wa2: z,
             sum_w: z,
             sum_wr: z,
             sum_wr2: z,
@@ -157,14 +178,19 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x += x;
         self.sum_x2 += x * x;
         let a = res.r - res.u;
+        if self.n == 0 {
+            self.ref_a = a;
+        }
         self.sum_a2 += a * a * res.we;
-        self.sum_h2 += res.r * res.r * res.we;
         let r = res.r - self.ref_r;
         if res.w > T::zero() {
             self.sum_w += res.w;
             self.sum_wr += r * res.w;
             self.sum_wr2 += r * r * res.w;
             self.sum_var += T::one() / res.w;
+            let da = a - self.ref_a;
+            self.sum_wa += da * res.w;
+            self.sum_wa2 += da * da * res.w;
         }
         self.sum_r += r;
         self.sum_r2 += r * r;
@@ -177,6 +203,14 @@ impl<T: RealField + Copy> Isolation<T> {
     pub(crate) fn length_scatter(&self) -> T {
         let n = from_usize::<T>(self.n.max(1));
         (self.sum_x2 - self.sum_x * self.sum_x / n).max(T::zero())
+    }
+
+    /// `sum (a - a_w)^2 / v_j` about the weighted mean `a_w` of `a = r - u`.
+    fn passive_scatter(&self) -> T {
+        if self.sum_w <= T::zero() {
+            return T::zero();
+        }
+        (self.sum_wa2 - self.sum_wa * self.sum_wa / self.sum_w).max(T::zero())
     }
 
     /// `sum (r - r_w)^2 / v_j` about the weighted mean `r_w`.
@@ -408,13 +442,33 @@ pub(crate) fn decide<T: RealField + Copy>(
     if frozen && (platform_moves || held.line) {
         return Outcome::Strut(FaultKind::Stuck, T::zero());
     }
-    // The passive law fits and the healthy one does not, under the same variances: with
-    // the law's tolerance large (a manoeuvre stretches the struts) both fit, and nothing
-    // is concluded from it. And the residual carries the dither: a lost actuator's is all
-    // of `u`, while an offset near the strut's preload (a load cell's bias of 0.5 N
-    // against a 0.5 N command) fits the passive law as well once the tolerance's variance
-    // has swallowed the dither's +/- A / sqrt 2, but does not follow it.
-    if passive_stat < ip.passive_law_threshold && iso.sum_h2 > ip.passive_law_threshold && held.dither {
+    // The encoder's second differences beyond their noise (`var d2 = 6 sigma_l^2`;
+    // neighbouring ones correlate by -2/3 and 1/6, which the inflation covers as it does
+    // the residual's): the length is at fault and the law's tests below would judge its
+    // noise (a noisy encoder's round can fit the passive law by chance). Spikes if one
+    // outlier dominates: its footprint (`d2` of `s`, `-2 s`, `s`: 1.5 times the largest
+    // square) taken out, the rest is within the nominal noise.
+    let (x, one, alpha) = (p.tail_exponent, T::one(), p.correlation_inflation);
+    let var_d2 = c::<T>(6.0) * sigma_l * sigma_l;
+    let (d2, d2_max) = (iso.sum_d2 / var_d2, iso.max_d2 / var_d2);
+    if iso.n_d2 > 0 && d2 > chi_square_bound(iso.n_d2, x, alpha) {
+        if m.inconclusive < ip.max_inconclusive_rounds {
+            return Outcome::Inconclusive;
+        }
+        let rest = d2 - d2_max * c(1.5);
+        let spikes = d2_max > chi_square_bound(1, x, alpha) && rest < chi_square_bound(iso.n_d2.saturating_sub(3).max(1), x, one);
+        let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+        let sigma = (iso.sum_d2 / (c::<T>(6.0) * from_usize::<T>(iso.n_d2))).sqrt();
+        return Outcome::Sensor(SensorRef::Length(strut.saturating_sub(1)), finding, sigma);
+    }
+    // The passive law fits, within the law's tolerance and, about its mean, within the
+    // sensors' noise alone: a lost actuator's residual is all of `u`, dither included. The
+    // residual's size against the healthy law would not do: under the tolerance (the
+    // variance of `dk k dl` at the preload's stretch) a lost actuator's `r = u` of 0.3 N
+    // passes it in hold (136 against 180). Nor the tolerance alone: an offset near the
+    // strut's preload (a load cell's bias of 0.5 N against a 0.5 N command) fits the
+    // passive law as well, but scatters about it by the dither's +/- A / sqrt 2.
+    if passive_stat < ip.passive_law_threshold && iso.passive_scatter() < ip.offset_threshold {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
     if frozen && held.dither {
@@ -426,7 +480,6 @@ pub(crate) fn decide<T: RealField + Copy>(
     // The residual does not carry the actuator's force: a sensor or a passive law. A
     // round whose residual is within the noise has nothing to explain (the spikes that
     // tripped the detection have passed): not an offset for the slow regression.
-    let (x, one) = (p.tail_exponent, T::one());
     if iso.sum_q < chi_square_bound(iso.n, x, one) {
         return Outcome::Inconclusive;
     }
@@ -437,23 +490,10 @@ pub(crate) fn decide<T: RealField + Copy>(
     if m.inconclusive < ip.max_inconclusive_rounds {
         return Outcome::Inconclusive;
     }
-    // Scatter without the actuator's signature, round after round: a noisy sensor. The
-    // encoder's if its second differences exceed their noise (`var d2 = 6 sigma_l^2`;
-    // neighbouring ones correlate by -2/3 and 1/6, which the inflation covers as it does
-    // the residual's), else the load cell's. Spikes if one outlier dominates: its
-    // footprint (`d2` of `s`, `-2 s`, `s`: 1.5 times the largest square; one residual
-    // term) taken out, the rest is within the nominal noise.
+    // Scatter without the actuator's signature, round after round, the encoder within its
+    // noise: the load cell is noisy, or spikes if one term above the detection's
+    // threshold carries the round (the rest within the noise).
     let i = strut.saturating_sub(1);
-    let var_d2 = c::<T>(6.0) * sigma_l * sigma_l;
-    let (d2, d2_max) = (iso.sum_d2 / var_d2, iso.max_d2 / var_d2);
-    if iso.n_d2 > 0 && d2 > chi_square_bound(iso.n_d2, x, p.correlation_inflation) {
-        let rest = d2 - d2_max * c(1.5);
-        let spikes =
-            d2_max > chi_square_bound(1, x, p.correlation_inflation) && rest < chi_square_bound(iso.n_d2.saturating_sub(3).max(1), x, one);
-        let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
-        let sigma = (iso.sum_d2 / (c::<T>(6.0) * from_usize::<T>(iso.n_d2))).sqrt();
-        return Outcome::Sensor(SensorRef::Length(i), finding, sigma);
-    }
     let spikes = iso.max_q > p.energy_threshold && iso.sum_q - iso.max_q < chi_square_bound(iso.n.saturating_sub(1).max(1), x, one);
     let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
     Outcome::Sensor(SensorRef::LoadCell(i), finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
