@@ -152,14 +152,15 @@ impl<T: RealField + Copy> Isolation<T> {
     /// One raw encoder sample `l - l0` of base tick `tick`: its second difference with the
     /// two before it, if they are the two ticks before (a lost sample breaks the chain).
     pub(crate) fn add_length(&mut self, tick: u64, dl: T) {
-        if let [Some((t1, l1)), Some((t2, l2))] = self.len_prev {
-            if t1.saturating_add(1) == tick && t2.saturating_add(2) == tick {
-                let d2 = dl - l1 - l1 + l2;
-                let q = d2 * d2;
-                self.sum_d2 += q;
-                self.max_d2 = self.max_d2.max(q);
-                self.n_d2 = self.n_d2.saturating_add(1);
-            }
+        if let [Some((t1, l1)), Some((t2, l2))] = self.len_prev
+            && t1.saturating_add(1) == tick
+            && t2.saturating_add(2) == tick
+        {
+            let d2 = dl - l1 - l1 + l2;
+            let q = d2 * d2;
+            self.sum_d2 += q;
+            self.max_d2 = self.max_d2.max(q);
+            self.n_d2 = self.n_d2.saturating_add(1);
         }
         let [newest, _] = self.len_prev;
         self.len_prev = [Some((tick, dl)), newest];
