@@ -11,7 +11,19 @@
 //!   A     = sum (r - u)^2 / sigma_r^2               passive law holds   -> actuator lost
 //!   O     = sum (r - r_bar)^2 / sigma_r^2           constant residual   -> slow regression
 //!   Lv    = sum (l - l_bar)^2 / sigma_l^2           frozen length       -> stuck
+//!   D2    = sum d2^2 / (6 sigma_l^2)                encoder at fault    -> length noisy / spikes
 //! ```
+//!
+//! (`d2 = l_j - 2 l_(j-1) + l_(j-2)` over consecutive raw samples, the round's and the raw
+//! window's at its start: an encoder's spike a few ticks before the detection is in it.
+//! White noise gives `var d2 = 6 sigma_l^2`; neighbours correlate by -2/3 and 1/6, which
+//! raises the variance of the sum by 1.9, within the residual thresholds' `alpha = 2`.)
+//!
+//! A lost actuator: the passive law fits (`A` small) and `r - u` scatters about its mean
+//! within the sensors' noise alone (`sum (a - a_w)^2 / v_j` below the offset threshold,
+//! `a = r - u`: the dither is in the residual, all of it); a round whose energy `sum r^2 / sigma_j^2` is
+//! within its chi-square bound (`alpha = 1`) is quiet and ends inconclusive, it does not
+//! start the slow regression.
 //!
 //! Stuck needs `Lv` within the noise and a second sign that the strut is a rigid link:
 //!
@@ -31,7 +43,11 @@
 //!   marks the strut held.
 //!
 //! A load cell's noise or spikes on a quiet platform are white: neither test passes but
-//! at that tail probability per round, and the rounds end as the sensor's finding.
+//! at that tail probability per round, and the rounds end as the sensor's finding: the
+//! encoder's if `D2` passes its bound, else the load cell's; spikes if one outlier carries
+//! the round (for the encoder: its footprint `s, -2 s, s`, 1.5 times the largest `d2^2`,
+//! taken out, the rest within the nominal noise; for the load cell: one term above the
+//! detection's energy threshold, the rest within the noise), noisy otherwise.
 //!
 //! The slow regression over `N` samples, `r_j = a + b t_j + g p_j` (`p_j` the preload
 //! acting at the sample: a command, so without the encoder's noise, which in the measured
@@ -48,8 +64,8 @@
 use nalgebra::{Matrix3, Matrix4, RealField, Vector3, Vector4};
 
 use super::kinds::{FaultKind, StrutDecision};
-use super::params::FdiParams;
-use super::window::{ResidualSample, Ring};
+use super::params::{FdiParams, chi_square_bound};
+use super::window::{RAW_LEN, RawSample, ResidualSample, Ring};
 use super::{Monitor, c, from_usize};
 use crate::consts::FDI_MAX_WINDOW;
 use crate::events::{Event, EventCode, Severity};
@@ -66,8 +82,11 @@ pub(crate) struct Isolation<T> {
     pub(crate) sum_x2: T,
     /// `sum (r - u)^2 / sigma_j^2` (each sample's own variance).
     sum_a2: T,
-    /// `sum r^2 / sigma_j^2`: the healthy law's statistic under the same variances.
-    sum_h2: T,
+    /// `sum (r - u - ref_a) / v_j` and `sum (r - u - ref_a)^2 / v_j` (`v_j` as below,
+    /// `ref_a` the first sample's `r - u`): the passive-law residual's scatter.
+    ref_a: T,
+    sum_wa: T,
+    sum_wa2: T,
     /// Weighted residual sums about `ref_r`: `sum 1/v_j`, `sum x/v_j`, `sum x^2/v_j`
     /// (`x = r - ref_r`, `v_j` the sensors' and the fit's variance of sample `j`), and
     /// `sum v_j` (their mean).
@@ -82,6 +101,13 @@ pub(crate) struct Isolation<T> {
     /// Largest single energy term and the sum of them (a spike dominates its window).
     max_q: T,
     sum_q: T,
+    /// The encoder's second differences `d2 = l_j - 2 l_(j-1) + l_(j-2)` over consecutive
+    /// raw samples (the round's and the raw window's at its start): the last two lengths
+    /// with their ticks, `sum d2^2`, the largest `d2^2` and the count, m^2.
+    len_prev: [Option<(u64, T)>; 2],
+    sum_d2: T,
+    max_d2: T,
+    n_d2: usize,
 }
 
 impl<T: RealField + Copy> Isolation<T> {
@@ -94,7 +120,9 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_x: z,
             sum_x2: z,
             sum_a2: z,
-            sum_h2: z,
+            ref_a: z,
+            sum_wa: z,
+            sum_wa2: z,
             sum_w: z,
             sum_wr: z,
             sum_wr2: z,
@@ -104,7 +132,38 @@ impl<T: RealField + Copy> Isolation<T> {
             sum_r2: z,
             max_q: z,
             sum_q: z,
+            len_prev: [None, None],
+            sum_d2: z,
+            max_d2: z,
+            n_d2: 0,
         }
+    }
+
+    /// A new round seeded with the raw window's lengths (a spike of the encoder a few
+    /// ticks before the detection is still in it).
+    pub(crate) fn seeded(raw: &Ring<RawSample<T>, RAW_LEN>) -> Self {
+        let mut iso = Self::new();
+        for s in raw.newest(RAW_LEN) {
+            iso.add_length(s.tick, s.dl);
+        }
+        iso
+    }
+
+    /// One raw encoder sample `l - l0` of base tick `tick`: its second difference with the
+    /// two before it, if they are the two ticks before (a lost sample breaks the chain).
+    pub(crate) fn add_length(&mut self, tick: u64, dl: T) {
+        if let [Some((t1, l1)), Some((t2, l2))] = self.len_prev
+            && t1.saturating_add(1) == tick
+            && t2.saturating_add(2) == tick
+        {
+            let d2 = dl - l1 - l1 + l2;
+            let q = d2 * d2;
+            self.sum_d2 += q;
+            self.max_d2 = self.max_d2.max(q);
+            self.n_d2 = self.n_d2.saturating_add(1);
+        }
+        let [newest, _] = self.len_prev;
+        self.len_prev = [Some((tick, dl)), newest];
     }
 
     /// One new residual sample, with the length `l - l0` of its centre sample (a lost
@@ -120,14 +179,19 @@ impl<T: RealField + Copy> Isolation<T> {
         self.sum_x += x;
         self.sum_x2 += x * x;
         let a = res.r - res.u;
+        if self.n == 0 {
+            self.ref_a = a;
+        }
         self.sum_a2 += a * a * res.we;
-        self.sum_h2 += res.r * res.r * res.we;
         let r = res.r - self.ref_r;
         if res.w > T::zero() {
             self.sum_w += res.w;
             self.sum_wr += r * res.w;
             self.sum_wr2 += r * r * res.w;
             self.sum_var += T::one() / res.w;
+            let da = a - self.ref_a;
+            self.sum_wa += da * res.w;
+            self.sum_wa2 += da * da * res.w;
         }
         self.sum_r += r;
         self.sum_r2 += r * r;
@@ -140,6 +204,14 @@ impl<T: RealField + Copy> Isolation<T> {
     pub(crate) fn length_scatter(&self) -> T {
         let n = from_usize::<T>(self.n.max(1));
         (self.sum_x2 - self.sum_x * self.sum_x / n).max(T::zero())
+    }
+
+    /// `sum (a - a_w)^2 / v_j` about the weighted mean `a_w` of `a = r - u`.
+    fn passive_scatter(&self) -> T {
+        if self.sum_w <= T::zero() {
+            return T::zero();
+        }
+        (self.sum_wa2 - self.sum_wa * self.sum_wa / self.sum_w).max(T::zero())
     }
 
     /// `sum (r - r_w)^2 / v_j` about the weighted mean `r_w`.
@@ -371,10 +443,33 @@ pub(crate) fn decide<T: RealField + Copy>(
     if frozen && (platform_moves || held.line) {
         return Outcome::Strut(FaultKind::Stuck, T::zero());
     }
-    // The passive law fits and the healthy one does not, under the same variances: with
-    // the law's tolerance large (a manoeuvre stretches the struts) both fit, and nothing
-    // is concluded from it.
-    if passive_stat < ip.passive_law_threshold && iso.sum_h2 > ip.passive_law_threshold {
+    // The encoder's second differences beyond their noise (`var d2 = 6 sigma_l^2`;
+    // neighbouring ones correlate by -2/3 and 1/6, which the inflation covers as it does
+    // the residual's): the length is at fault and the law's tests below would judge its
+    // noise (a noisy encoder's round can fit the passive law by chance). Spikes if one
+    // outlier dominates: its footprint (`d2` of `s`, `-2 s`, `s`: 1.5 times the largest
+    // square) taken out, the rest is within the nominal noise.
+    let (x, one, alpha) = (p.tail_exponent, T::one(), p.correlation_inflation);
+    let var_d2 = c::<T>(6.0) * sigma_l * sigma_l;
+    let (d2, d2_max) = (iso.sum_d2 / var_d2, iso.max_d2 / var_d2);
+    if iso.n_d2 > 0 && d2 > chi_square_bound(iso.n_d2, x, alpha) {
+        if m.inconclusive < ip.max_inconclusive_rounds {
+            return Outcome::Inconclusive;
+        }
+        let rest = d2 - d2_max * c(1.5);
+        let spikes = d2_max > chi_square_bound(1, x, alpha) && rest < chi_square_bound(iso.n_d2.saturating_sub(3).max(1), x, one);
+        let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+        let sigma = (iso.sum_d2 / (c::<T>(6.0) * from_usize::<T>(iso.n_d2))).sqrt();
+        return Outcome::Sensor(SensorRef::Length(strut.saturating_sub(1)), finding, sigma);
+    }
+    // The passive law fits, within the law's tolerance and, about its mean, within the
+    // sensors' noise alone: a lost actuator's residual is all of `u`, dither included. The
+    // residual's size against the healthy law would not do: under the tolerance (the
+    // variance of `dk k dl` at the preload's stretch) a lost actuator's `r = u` of 0.3 N
+    // passes it in hold (136 against 180). Nor the tolerance alone: an offset near the
+    // strut's preload (a load cell's bias of 0.5 N against a 0.5 N command) fits the
+    // passive law as well, but scatters about it by the dither's +/- A / sqrt 2.
+    if passive_stat < ip.passive_law_threshold && iso.passive_scatter() < ip.offset_threshold {
         return Outcome::Strut(FaultKind::ActuatorLost, T::zero());
     }
     if frozen && held.dither {
@@ -383,7 +478,12 @@ pub(crate) fn decide<T: RealField + Copy>(
     if held.line || held.dither {
         return Outcome::Inconclusive;
     }
-    // The residual does not carry the actuator's force: a sensor or a passive law.
+    // The residual does not carry the actuator's force: a sensor or a passive law. A
+    // round whose residual is within the noise has nothing to explain (the spikes that
+    // tripped the detection have passed): not an offset for the slow regression.
+    if iso.sum_q < chi_square_bound(iso.n, x, one) {
+        return Outcome::Inconclusive;
+    }
     let offset_stat = iso.residual_scatter();
     if offset_stat < ip.offset_threshold {
         return Outcome::StartSlow;
@@ -391,14 +491,13 @@ pub(crate) fn decide<T: RealField + Copy>(
     if m.inconclusive < ip.max_inconclusive_rounds {
         return Outcome::Inconclusive;
     }
-    // Scatter without the actuator's signature, round after round: a noisy sensor. The
-    // encoder's if the length scatters beyond its noise, else the load cell's; a single
-    // dominant sample makes it spikes.
-    let spikes = iso.max_q > iso.sum_q * c(0.5);
-    let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+    // Scatter without the actuator's signature, round after round, the encoder within its
+    // noise: the load cell is noisy, or spikes if one term above the detection's
+    // threshold carries the round (the rest within the noise).
     let i = strut.saturating_sub(1);
-    let sensor = if length_stat > p.frozen_length_threshold { SensorRef::Length(i) } else { SensorRef::LoadCell(i) };
-    Outcome::Sensor(sensor, finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
+    let spikes = iso.max_q > p.energy_threshold && iso.sum_q - iso.max_q < chi_square_bound(iso.n.saturating_sub(1).max(1), x, one);
+    let finding = if spikes { SensorFinding::Spikes } else { SensorFinding::Noisy };
+    Outcome::Sensor(SensorRef::LoadCell(i), finding, (iso.sum_q / from_usize::<T>(iso.n.max(1))).sqrt())
 }
 
 /// The slow regression's decision (module docs), once its window is full.
