@@ -39,10 +39,10 @@ fn controller_parts_in_f32() {
     // The per-strut monitors are the bulk: what a change of the histories costs.
     assert!(size_of::<StrutFdi<T>>() >= MAX_STRUTS * size_of::<Monitor<T>>());
     // The firmware keeps the controller on its stack with the step's and the
-    // constructor's frames (8.2 KB between them with the services of `modes` and
-    // `commands`, measured by firmware/run: 23 040 B high water with a 14 832 B
-    // controller): 15.5 KiB for the controller keeps static RAM plus stack under the
-    // 24 KiB aim. Measured 14 832 B on the target (firmware/run prints it), 15 072 B on
-    // a 64-bit host.
-    assert!(total <= 15 * 1024 + 512, "FaultAwareController<f32> is {total} B, over the 15.5 KiB the firmware's RAM aim allows");
+    // constructor's frames (9.1 KB between them with the services of `modes` and
+    // `commands` and the isolation's decision, measured by firmware/run: 23 936 B high
+    // water with a 14 832 B controller): 15 KiB for the controller keeps static RAM plus
+    // stack under the 24 KiB aim. Measured 14 832 B on the target (firmware/run prints
+    // it), 15 072 B on a 64-bit host.
+    assert!(total <= 15 * 1024, "FaultAwareController<f32> is {total} B, over the 15 KiB the firmware's RAM aim allows");
 }
