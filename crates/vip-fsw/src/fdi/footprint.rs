@@ -39,10 +39,10 @@ fn controller_parts_in_f32() {
     // The per-strut monitors are the bulk: what a change of the histories costs.
     assert!(size_of::<StrutFdi<T>>() >= MAX_STRUTS * size_of::<Monitor<T>>());
     // The firmware keeps the controller on its stack with the step's and the
-    // constructor's frames (9.1 KB between them with the services of `modes` and
-    // `commands` and the isolation's decision, measured by firmware/run: 23 936 B high
-    // water with a 14 832 B controller): 15 KiB for the controller keeps static RAM plus
-    // stack under the 24 KiB aim. Measured 14 832 B on the target (firmware/run prints
-    // it), 15 072 B on a 64-bit host.
-    assert!(total <= 15 * 1024, "FaultAwareController<f32> is {total} B, over the 15 KiB the firmware's RAM aim allows");
+    // constructor's frames (8.5 KB between them with the services of `modes` and
+    // `commands` and the strut sensors' isolation, measured by firmware/run: 23 936 B
+    // high water with a 15 408 B controller): 15.75 KiB here (the host's layout is
+    // 240 B larger than the target's) keeps static RAM plus stack under the 24 KiB aim.
+    // Measured 15 408 B on the target (firmware/run prints it), 15 648 B on a 64-bit host.
+    assert!(total <= 15 * 1024 + 768, "FaultAwareController<f32> is {total} B, over the 15.75 KiB the firmware's RAM aim allows");
 }
