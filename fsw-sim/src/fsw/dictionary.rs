@@ -150,6 +150,11 @@ pub struct FieldDef {
     pub doc: &'static str,
 }
 
+/// The enumeration `name` of every code in `0..=255` that `name_of` names.
+fn named(name: &'static str, used_in: &'static str, name_of: impl Fn(u8) -> Option<&'static str>) -> EnumDef {
+    EnumDef { name, used_in, values: codes(|c| name_of(c).map(str::to_string)) }
+}
+
 /// Every code in `0..=255` a decoder knows, with its name.
 fn codes(name: impl Fn(u8) -> Option<String>) -> Vec<EnumValue> {
     (0..=u8::MAX).filter_map(|code| name(code).map(|name| EnumValue { code, name })).collect()
@@ -273,58 +278,22 @@ fn command_format() -> MessageDef {
 /// The dictionary of this build.
 pub fn dictionary() -> Dictionary {
     let enums = vec![
-        EnumDef {
-            name: "Mode",
-            used_in: "CommandMsg.mode, TelemetryMsg.mode, mode-change values",
-            values: codes(|c| Mode::from_code(c).map(|m| m.name().to_string())),
-        },
-        EnumDef { name: "StrutHealth", used_in: "TelemetryMsg.strut_health", values: codes(|c| health_name(c).map(str::to_string)) },
-        EnumDef { name: "Severity", used_in: "EventEntry.severity", values: codes(|c| severity_name(c).map(str::to_string)) },
-        EnumDef {
-            name: "FaultKind",
-            used_in: "fault-isolated values[0]",
-            values: codes(|c| FaultKind::from_code(c).map(|k| k.name().to_string())),
-        },
-        EnumDef {
-            name: "SensorFaultKind",
-            used_in: "sensor-fault values[0]",
-            values: codes(|c| SensorFaultKind::from_code(c).map(|k| k.name().to_string())),
-        },
-        EnumDef {
-            name: "SensorFinding",
-            used_in: "sensor-isolated values[0]",
-            values: codes(|c| SensorFinding::from_code(c).map(|k| k.name().to_string())),
-        },
-        EnumDef {
-            name: "CmgFinding",
-            used_in: "cmg-fault values[0]",
-            values: codes(|c| CmgFinding::from_code(c).map(|k| k.name().to_string())),
-        },
+        named("Mode", "CommandMsg.mode, TelemetryMsg.mode, mode-change values", |c| Mode::from_code(c).map(Mode::name)),
+        named("StrutHealth", "TelemetryMsg.strut_health", health_name),
+        named("Severity", "EventEntry.severity", severity_name),
+        named("FaultKind", "fault-isolated values[0]", |c| FaultKind::from_code(c).map(FaultKind::name)),
+        named("SensorFaultKind", "sensor-fault values[0]", |c| SensorFaultKind::from_code(c).map(SensorFaultKind::name)),
+        named("SensorFinding", "sensor-isolated values[0]", |c| SensorFinding::from_code(c).map(SensorFinding::name)),
+        named("CmgFinding", "cmg-fault values[0]", |c| CmgFinding::from_code(c).map(CmgFinding::name)),
         EnumDef {
             name: "SensorRef",
             used_in: "sensor-isolated unit (EventEntry.strut)",
             values: codes(|c| SensorRef::from_code(c).map(sensor_name)),
         },
-        EnumDef {
-            name: "SafeCause",
-            used_in: "safe-entry values[0]",
-            values: codes(|c| SafeCause::from_code(c).map(|k| k.name().to_string())),
-        },
-        EnumDef {
-            name: "Opcode",
-            used_in: "Command.opcode, command events values[0]",
-            values: codes(|c| Opcode::from_code(c).map(|o| o.name().to_string())),
-        },
-        EnumDef {
-            name: "Reject",
-            used_in: "command-rejected values[1], the command counters' last reject",
-            values: codes(|c| Reject::from_code(c).map(|r| r.name().to_string())),
-        },
-        EnumDef {
-            name: "EstimateStatus",
-            used_in: "estimator-status values",
-            values: codes(|c| EstimateStatus::from_code(c).map(|s| s.name().to_string())),
-        },
+        named("SafeCause", "safe-entry values[0]", |c| SafeCause::from_code(c).map(SafeCause::name)),
+        named("Opcode", "Command.opcode, command events values[0]", |c| Opcode::from_code(c).map(Opcode::name)),
+        named("Reject", "command-rejected values[1], the command counters' last reject", |c| Reject::from_code(c).map(Reject::name)),
+        named("EstimateStatus", "estimator-status values", |c| EstimateStatus::from_code(c).map(EstimateStatus::name)),
     ];
     let commands = Commands {
         format: command_format(),
