@@ -30,6 +30,7 @@
 #![cfg_attr(any(feature = "iceoryx2", feature = "bytemuck"), allow(unsafe_code))]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
+pub mod serial;
 pub mod stream;
 
 #[cfg(feature = "bytemuck")]
