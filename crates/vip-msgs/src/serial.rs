@@ -132,6 +132,33 @@ const fn crc32_update(mut c: u32, bytes: &[u8]) -> u32 {
     c
 }
 
+/// The parameter-table hash of the hello: FNV-1a 64 ([`crate::fnv1a64`]) over the
+/// generated table's text (`fsw-sim param-table`'s output, the firmware's `params.rs`)
+/// without its `//!` lines (the header, which names files and paths), each kept line with
+/// its `\n`. Two tables hash alike exactly when their code is the same.
+// Every index is below `text.len()`, checked beside it (a const fn cannot use iterators).
+#[allow(clippy::indexing_slicing)]
+pub const fn params_table_hash(text: &[u8]) -> u64 {
+    let mut h = crate::FNV_OFFSET;
+    let mut start = 0;
+    while start < text.len() {
+        let mut end = start;
+        while end < text.len() && text[end] != b'\n' {
+            end += 1;
+        }
+        // Include the newline if there is one.
+        let stop = if end < text.len() { end + 1 } else { end };
+        let header = stop - start >= 3 && text[start] == b'/' && text[start + 1] == b'/' && text[start + 2] == b'!';
+        if !header {
+            let (_, tail) = text.split_at(start);
+            let (line, _) = tail.split_at(stop - start);
+            h = crate::fnv1a64(h, line);
+        }
+        start = stop;
+    }
+    h
+}
+
 /// Why a frame could not be written or was refused by the decoder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SerialError {
@@ -289,7 +316,12 @@ impl Decoder {
             let body = self.buf.get(2..HEADER_BYTES + length)?;
             let computed = crc32(body);
             let crc_bytes = self.buf.get(HEADER_BYTES + length..total)?;
-            let received = u32::from_le_bytes([crc_bytes.first().copied()?, crc_bytes.get(1).copied()?, crc_bytes.get(2).copied()?, crc_bytes.get(3).copied()?]);
+            let received = u32::from_le_bytes([
+                crc_bytes.first().copied()?,
+                crc_bytes.get(1).copied()?,
+                crc_bytes.get(2).copied()?,
+                crc_bytes.get(3).copied()?,
+            ]);
             if received != computed {
                 // The frame is refused; the bytes after its sync may hold the next frame.
                 self.consumed = 1;
@@ -539,6 +571,18 @@ mod tests {
             }
         }
         assert_eq!((n, d.skipped()), (1, 5));
+    }
+
+    #[test]
+    fn table_hash_skips_the_header_only() {
+        let a = b"//! from a.toml\n//! more\nuse x;\nfn p() -> f32 { 1.0 }\n";
+        let b = b"//! from b/c.toml, elsewhere\nuse x;\nfn p() -> f32 { 1.0 }\n";
+        let c = b"//! from a.toml\nuse x;\nfn p() -> f32 { 1.5 }\n";
+        assert_eq!(params_table_hash(a), params_table_hash(b));
+        assert_ne!(params_table_hash(a), params_table_hash(c));
+        assert_eq!(params_table_hash(a), crate::fnv1a64(crate::FNV_OFFSET, b"use x;\nfn p() -> f32 { 1.0 }\n"));
+        // A last line without a newline counts too.
+        assert_ne!(params_table_hash(b"use x;"), params_table_hash(b""));
     }
 
     #[test]

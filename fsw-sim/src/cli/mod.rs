@@ -8,6 +8,7 @@
 //!   run.rs        run, compare, bench, failure-table
 //!   sil.rs        sil, node, handshake (software in the loop over iceoryx2)
 //!   sil_bench.rs  sil-bench (the link's speed)
+//!   pil.rs        pil (processor in the loop: the firmware under QEMU over its UART)
 //!   firmware.rs   param-table, record (for the onboard build and its check)
 //!   sensors.rs    allan (the Allan deviation of a simulated gyro)
 //!   campaign.rs   campaign run, submit, status, merge, report, rerun, bench (Monte Carlo)
@@ -17,6 +18,7 @@ pub mod analysis;
 pub mod args;
 pub mod campaign;
 pub mod firmware;
+pub mod pil;
 pub mod run;
 pub mod sensors;
 pub mod sil;
@@ -70,6 +72,9 @@ pub enum Command {
     /// Measures the link: lockstep ticks per second, real-time round trips, against a
     /// Unix-domain socket carrying the same messages.
     SilBench(sil_bench::SilBenchArgs),
+    /// A scenario with the flight software on a Cortex-M4F under QEMU, over its UART
+    /// (processor in the loop): the outputs of `run`, plus the board's instructions per tick.
+    Pil(pil::PilArgs),
     /// Writes the fault-aware controller's f32 parameters of a configuration as Rust
     /// source (`pub fn params()`), for an onboard build without a configuration reader.
     ParamTable(firmware::ParamTableArgs),
@@ -99,6 +104,7 @@ pub fn execute(cli: &Cli) -> anyhow::Result<()> {
         Command::Node(a) => sil::node_command(a),
         Command::Handshake(a) => sil::handshake_command(a),
         Command::SilBench(a) => sil_bench::bench_command(a),
+        Command::Pil(a) => pil::pil_command(a),
         Command::ParamTable(a) => firmware::param_table(a),
         Command::Record(a) => firmware::record(a),
         Command::Allan(a) => sensors::allan_command(a),

@@ -27,6 +27,7 @@ use vip_fsw::{
 
 use crate::fsw::fault_params::fault_aware_params;
 use crate::input::config::parse_config;
+use vip_model::config::VipConfig;
 
 /// Line width the generated file is laid out for (the workspace's rustfmt `max_width`).
 pub const MAX_WIDTH: usize = 140;
@@ -58,10 +59,24 @@ pub fn param_table(src: &TableSource<'_>) -> anyhow::Result<String> {
         bail!("--dither {}: the dither amplitude must be finite and not negative (N)", src.dither_amplitude_n);
     }
     let cfg = parse_config(src.config_text, src.config_name)?;
-    let params = fault_aware_params::<f32>(&cfg, src.dither_amplitude_n).context("fault-aware parameters")?;
-    let body = fault_aware(&params)?;
     let mut out = String::new();
     header(&mut out, src);
+    out.push_str(&table_code(&cfg, src.dither_amplitude_n)?);
+    Ok(out)
+}
+
+/// The hash a processor-in-the-loop board's parameter table must have to run `cfg` with
+/// dither `dither_amplitude_n` (`vip_msgs::serial::params_table_hash` of the table this
+/// module would generate: the code without the header).
+pub fn params_hash(cfg: &VipConfig, dither_amplitude_n: f64) -> anyhow::Result<u64> {
+    Ok(vip_msgs::serial::params_table_hash(table_code(cfg, dither_amplitude_n)?.as_bytes()))
+}
+
+/// The generated file after its `//!` header: a blank line, the imports, `params()`.
+fn table_code(cfg: &VipConfig, dither_amplitude_n: f64) -> anyhow::Result<String> {
+    let params = fault_aware_params::<f32>(cfg, dither_amplitude_n).context("fault-aware parameters")?;
+    let body = fault_aware(&params)?;
+    let mut out = String::from("\n");
     out.push_str("use nalgebra::{Matrix3, Vector3};\n");
     out.push_str("use vip_fsw::fdi::{DitherParams, IsolationParams, PreloadParams, StrutFdiParams};\n");
     out.push_str(
@@ -90,7 +105,6 @@ fn header(out: &mut String, src: &TableSource<'_>) {
     let _ = writeln!(out, "//!");
     let _ = writeln!(out, "//! Every `f32` is the shortest decimal of the host's value and parses back to its bits;");
     let _ = writeln!(out, "//! `tests/param_table.rs` checks this file against the generator and the host's parameters.");
-    out.push('\n');
 }
 
 /// A piece of an expression: a literal, a struct literal, a call or an array.

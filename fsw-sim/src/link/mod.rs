@@ -11,6 +11,8 @@
 //!   layout.rs      the messages' wire layout as data; the C header, Python mirrors, doc tables
 //!   wire.rs        Wire: a transport's one end (send one type, receive the other), Wait
 //!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
+//!   pil.rs         PilLink: the flight software on a Cortex-M4F under QEMU, over its UART
+//!                  (`fsw-sim pil`; framing in vip_msgs::serial), the target's timing figures
 //!   serve.rs       the node's loop over any Wire (the iceoryx2 node, the bench's peer)
 //!   inject.rs      Injector: link faults (drop, dup, reorder, hang, die) around any Wire
 //!   record.rs      Recorder: the firmware's stream recorded around any FswLink
@@ -44,6 +46,7 @@ pub mod in_process;
 pub mod inject;
 pub mod layout;
 pub mod messages;
+pub mod pil;
 pub mod record;
 pub mod serve;
 pub mod socket;
@@ -71,6 +74,12 @@ pub trait FswLink {
     /// The link's timing for `summary.json` under `"realtime"` (none by default, so the
     /// summary stays that of the single-process run).
     fn realtime_summary(&self) -> Option<timing::TimingFigures> {
+        None
+    }
+
+    /// The target's timing for `summary.json` under `"target"` (processor in the loop
+    /// only: instructions per tick on the board, the worst tick, deadline misses).
+    fn target_summary(&self) -> Option<pil::TargetFigures> {
         None
     }
 

@@ -514,6 +514,7 @@ impl<'a> Loop<'a> {
             error,
             faults,
             realtime: fsw.realtime_summary(),
+            target: fsw.target_summary(),
             environment: scn.environment.as_ref().map(summary::EnvironmentRecord::of),
             contacts: self.contacts.finish(),
             events_reported: 0,

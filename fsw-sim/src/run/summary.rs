@@ -139,6 +139,10 @@ pub struct Summary {
     /// (`FswLink::realtime_summary`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime: Option<crate::link::timing::TimingFigures>,
+    /// Processor-in-the-loop runs only: the board's instructions per tick, the worst
+    /// tick, deadline misses (`FswLink::target_summary`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::link::pil::TargetFigures>,
     /// The scenario's `[environment]`, if it has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub environment: Option<EnvironmentRecord>,
@@ -321,6 +325,7 @@ pub(crate) fn sample(pointing_error_rms_deg: f64) -> Summary {
             lost_axis_error_end_deg: 0.0,
         },
         realtime: None,
+        target: None,
         environment: None,
         contacts: None,
         events_reported: 0,
