@@ -38,6 +38,10 @@ pub struct PilArgs {
     /// Longest wait for QEMU's socket and the board's hello, s.
     #[arg(long, default_value_t = 20)]
     pub connect_timeout_s: u64,
+    /// A board of one's own: the Unix-domain socket that bridges to its UART (QEMU is
+    /// not started; see docs/embedding.md, "The serial protocol").
+    #[arg(long)]
+    pub board_socket: Option<PathBuf>,
     /// Link fault injection for tests: corrupt-frame:K, corrupt-reply:K, kill:K, stop:K.
     #[arg(long, hide = true)]
     pub inject: Option<PilInject>,
@@ -82,6 +86,7 @@ pub fn pil_command(a: &PilArgs) -> anyhow::Result<()> {
         cycles_per_instruction: a.cycles_per_instruction,
         qemu_log: dir.join("qemu.log"),
         inject: a.inject,
+        board_socket: a.board_socket.clone(),
     };
     let mut link = PilLink::start(scn, opts)?;
     eprintln!("pil: {}, flight software on {}", scn.name, link.peer_description());

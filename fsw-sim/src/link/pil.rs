@@ -64,6 +64,9 @@ pub struct PilOptions {
     pub qemu_log: PathBuf,
     /// A link fault to inject (tests).
     pub inject: Option<PilInject>,
+    /// A board of one's own: connect to this Unix-domain socket (a bridge to its UART)
+    /// instead of starting QEMU (`elf` and `qemu` unused).
+    pub board_socket: Option<PathBuf>,
 }
 
 /// A link fault injected on the host's side (tests: `fsw-sim pil --inject ...`).
@@ -168,7 +171,8 @@ struct BoardInfo {
 
 /// The plant's end of the processor-in-the-loop link.
 pub struct PilLink {
-    qemu: ChildGuard,
+    /// QEMU, unless the board is one's own behind `board_socket`.
+    qemu: Option<ChildGuard>,
     sock: UnixStream,
     socket_path: PathBuf,
     dec: Decoder,
@@ -213,6 +217,10 @@ impl PilLink {
     /// must run the parameter table the scenario needs.
     pub fn start(scn: &Scenario, opts: PilOptions) -> anyhow::Result<Self> {
         let want_hash = required_params_hash(scn)?;
+        if let Some(path) = &opts.board_socket {
+            let sock = UnixStream::connect(path).with_context(|| format!("connecting to the board's socket {}", path.display()))?;
+            return Self::handshake(scn, opts.clone(), None, sock, path.clone(), want_hash);
+        }
         if !opts.elf.is_file() {
             bail!("no firmware at {} (build it: cd firmware && cargo build --release)", opts.elf.display());
         }
@@ -246,6 +254,17 @@ impl PilLink {
                 }
             }
         };
+        Self::handshake(scn, opts, Some(qemu), sock, socket_path, want_hash)
+    }
+
+    fn handshake(
+        scn: &Scenario,
+        opts: PilOptions,
+        qemu: Option<ChildGuard>,
+        sock: UnixStream,
+        socket_path: PathBuf,
+        want_hash: u64,
+    ) -> anyhow::Result<Self> {
         let mut link = Self {
             qemu,
             sock,
@@ -297,7 +316,10 @@ impl PilLink {
 
     /// What runs the flight software, for messages.
     pub fn peer_description(&self) -> String {
-        format!("QEMU mps2-an386 (pid {}), UART0 on {}", self.qemu.0.id(), self.socket_path.display())
+        match &self.qemu {
+            Some(q) => format!("QEMU mps2-an386 (pid {}), UART0 on {}", q.0.id(), self.socket_path.display()),
+            None => format!("the board behind {}", self.socket_path.display()),
+        }
     }
 
     /// The per-tick instruction counts so far.
@@ -312,9 +334,10 @@ impl PilLink {
         if k != kind::STOP_ACK {
             bail!("the board answered STOP with a frame of kind {k}");
         }
+        let Some(qemu) = self.qemu.as_mut() else { return Ok(()) };
         let until = Instant::now() + Duration::from_secs(5);
         loop {
-            if let Some(st) = self.qemu.0.try_wait().context("waiting for QEMU")? {
+            if let Some(st) = qemu.0.try_wait().context("waiting for QEMU")? {
                 if !st.success() {
                     bail!("QEMU exited with {st} after the run (the board reports frames refused)");
                 }
@@ -346,7 +369,7 @@ impl PilLink {
     fn gone(&mut self, e: anyhow::Error) -> anyhow::Error {
         // Give a dying process a moment to be reaped, so the message names its end.
         for _ in 0..20 {
-            if let Ok(Some(st)) = self.qemu.0.try_wait() {
+            if let Some(Ok(Some(st))) = self.qemu.as_mut().map(|q| q.0.try_wait()) {
                 return e.context(format!("QEMU exited ({st})"));
             }
             std::thread::sleep(Duration::from_millis(1));
@@ -419,7 +442,7 @@ impl PilLink {
                     received += n;
                 }
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted) => {
-                    if let Ok(Some(st)) = self.qemu.0.try_wait() {
+                    if let Some(Ok(Some(st))) = self.qemu.as_mut().map(|q| q.0.try_wait()) {
                         bail!("QEMU exited ({st}) while the board owed an answer");
                     }
                 }
@@ -451,10 +474,12 @@ fn pod<T: bytemuck::Pod>(payload: &[u8]) -> anyhow::Result<T> {
 impl Drop for PilLink {
     fn drop(&mut self) {
         // A stopped emulator is continued, so that the kill that follows ends it at once.
-        if self.stopped {
-            let _ = Command::new("kill").args(["-CONT", &self.qemu.0.id().to_string()]).status();
+        if let Some(q) = &self.qemu {
+            if self.stopped {
+                let _ = Command::new("kill").args(["-CONT", &q.0.id().to_string()]).status();
+            }
+            let _ = std::fs::remove_file(&self.socket_path);
         }
-        let _ = std::fs::remove_file(&self.socket_path);
     }
 }
 
@@ -518,13 +543,15 @@ impl FswLink for PilLink {
     fn exchange(&mut self, frame: &SensorFrame<f64>, target: &UnitQuaternion<f64>) -> anyhow::Result<ActuatorCommand<f64>> {
         let tick = frame.tick;
         let inject = self.opts.inject;
-        let pid = self.qemu.0.id().to_string();
-        match inject {
-            Some(PilInject::Kill(k)) if k == tick => {
-                self.qemu.0.kill().context("killing QEMU (injected)")?;
+        let qemu = self.qemu.as_mut().filter(|_| inject.is_some());
+        let pid = qemu.as_ref().map(|q| q.0.id().to_string()).unwrap_or_default();
+        match (inject, qemu) {
+            (Some(_), None) => bail!("link faults are injected into QEMU only"),
+            (Some(PilInject::Kill(k)), Some(q)) if k == tick => {
+                q.0.kill().context("killing QEMU (injected)")?;
                 self.injected_at = Some(Instant::now());
             }
-            Some(PilInject::Stop(k)) if k == tick => {
+            (Some(PilInject::Stop(k)), Some(_)) if k == tick => {
                 Command::new("kill").args(["-STOP", &pid]).status().context("stopping QEMU (injected)")?;
                 self.stopped = true;
                 self.injected_at = Some(Instant::now());
@@ -574,6 +601,7 @@ mod tests {
             cycles_per_instruction: 2.0,
             qemu_log: PathBuf::new(),
             inject: None,
+            board_socket: None,
         }
     }
 
