@@ -289,52 +289,50 @@ impl Decoder {
     /// The next frame or error the buffered bytes make, if any.
     pub fn decode(&mut self) -> Option<Result<Frame<'_>, SerialError>> {
         self.apply_consumed();
-        loop {
-            // Drop bytes up to the next sync pattern (a lone first sync byte at the end waits).
-            let start = self.find_sync();
-            if start > 0 {
-                self.skipped += start as u64;
-                self.drop_front(start);
-            }
-            if self.len < HEADER_BYTES {
-                return None;
-            }
-            let b = &self.buf;
-            let raw = u16::from_le_bytes([b.get(3).copied()?, b.get(4).copied()?]);
-            let inv = u16::from_le_bytes([b.get(5).copied()?, b.get(6).copied()?]);
-            let length = usize::from(raw);
-            if raw != !inv || length > MAX_PAYLOAD {
-                // Impossible length: resynchronise after this sync.
-                self.consumed = 1;
-                self.skipped += 1;
-                return Some(Err(SerialError::Length { length }));
-            }
-            let total = HEADER_BYTES + length + TRAILER_BYTES;
-            if self.len < total {
-                return None;
-            }
-            let body = self.buf.get(2..HEADER_BYTES + length)?;
-            let computed = crc32(body);
-            let crc_bytes = self.buf.get(HEADER_BYTES + length..total)?;
-            let received = u32::from_le_bytes([
-                crc_bytes.first().copied()?,
-                crc_bytes.get(1).copied()?,
-                crc_bytes.get(2).copied()?,
-                crc_bytes.get(3).copied()?,
-            ]);
-            if received != computed {
-                // The frame is refused; the bytes after its sync may hold the next frame.
-                self.consumed = 1;
-                self.skipped += 1;
-                return Some(Err(SerialError::Crc { received, computed }));
-            }
-            self.consumed = total;
-            let b = &self.buf;
-            let kind = b.get(2).copied()?;
-            let seq = u32::from_le_bytes([b.get(7).copied()?, b.get(8).copied()?, b.get(9).copied()?, b.get(10).copied()?]);
-            let payload = b.get(HEADER_BYTES..HEADER_BYTES + length)?;
-            return Some(Ok(Frame { kind, seq, payload }));
+        // Drop bytes up to the next sync pattern (a lone first sync byte at the end waits).
+        let start = self.find_sync();
+        if start > 0 {
+            self.skipped += start as u64;
+            self.drop_front(start);
         }
+        if self.len < HEADER_BYTES {
+            return None;
+        }
+        let b = &self.buf;
+        let raw = u16::from_le_bytes([b.get(3).copied()?, b.get(4).copied()?]);
+        let inv = u16::from_le_bytes([b.get(5).copied()?, b.get(6).copied()?]);
+        let length = usize::from(raw);
+        if raw != !inv || length > MAX_PAYLOAD {
+            // Impossible length: resynchronise after this sync.
+            self.consumed = 1;
+            self.skipped += 1;
+            return Some(Err(SerialError::Length { length }));
+        }
+        let total = HEADER_BYTES + length + TRAILER_BYTES;
+        if self.len < total {
+            return None;
+        }
+        let body = self.buf.get(2..HEADER_BYTES + length)?;
+        let computed = crc32(body);
+        let crc_bytes = self.buf.get(HEADER_BYTES + length..total)?;
+        let received = u32::from_le_bytes([
+            crc_bytes.first().copied()?,
+            crc_bytes.get(1).copied()?,
+            crc_bytes.get(2).copied()?,
+            crc_bytes.get(3).copied()?,
+        ]);
+        if received != computed {
+            // The frame is refused; the bytes after its sync may hold the next frame.
+            self.consumed = 1;
+            self.skipped += 1;
+            return Some(Err(SerialError::Crc { received, computed }));
+        }
+        self.consumed = total;
+        let b = &self.buf;
+        let kind = b.get(2).copied()?;
+        let seq = u32::from_le_bytes([b.get(7).copied()?, b.get(8).copied()?, b.get(9).copied()?, b.get(10).copied()?]);
+        let payload = b.get(HEADER_BYTES..HEADER_BYTES + length)?;
+        Some(Ok(Frame { kind, seq, payload }))
     }
 
     /// Index of the first sync pattern in the buffer (or of a trailing first sync byte),
@@ -427,7 +425,9 @@ pub struct PilNak {
 const _: () = assert!(core::mem::size_of::<PilReply>() <= MAX_PAYLOAD);
 const _: () = assert!(core::mem::size_of::<crate::SensorMsg>() <= MAX_PAYLOAD);
 
+// A failing test panics: that is its report.
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::type_complexity)]
 mod tests {
     extern crate std;
     use std::vec;

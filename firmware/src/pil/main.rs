@@ -91,7 +91,8 @@ impl Link {
     }
 }
 
-/// What a received frame asks next.
+/// What a received frame asks next (one at a time, on the stack: no boxing wanted).
+#[allow(clippy::large_enum_variant)]
 enum Request {
     Hello(PilHello),
     Tick(SensorMsg),
@@ -274,7 +275,7 @@ fn tick(fsw: &mut Fsw, m: &SensorMsg, target: &mut [f64; 4], clock: &Clock) -> P
     let after = confirmed(fsw);
     let kind = if after != before {
         tick_kind::RECONFIGURE
-    } else if m.tick % 10 == 0 {
+    } else if m.tick.is_multiple_of(10) {
         tick_kind::ATTITUDE
     } else {
         tick_kind::MONITOR

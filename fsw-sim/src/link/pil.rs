@@ -399,7 +399,7 @@ impl PilLink {
         let mut chunk = [0u8; 1024];
         let mut received = 0usize;
         loop {
-            while let Some(r) = self.dec.decode() {
+            if let Some(r) = self.dec.decode() {
                 let f = r.map_err(|e| anyhow::anyhow!("a corrupt frame from the board: {e}"))?;
                 if f.seq != self.rx_seq {
                     bail!("the board's frame has sequence number {}, expected {} (a frame lost or repeated)", f.seq, self.rx_seq);
