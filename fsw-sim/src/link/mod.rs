@@ -11,7 +11,7 @@
 //!   layout.rs      the messages' wire layout as data; the C header, Python mirrors, doc tables
 //!   wire.rs        Wire: a transport's one end (send one type, receive the other), Wait
 //!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
-//!   pil.rs         PilLink: the flight software on a Cortex-M4F under QEMU, over its UART
+//!   pil/           PilLink: the flight software on a Cortex-M4F under QEMU, over its UART
 //!                  (`fsw-sim pil`; framing in vip_msgs::serial), the target's timing figures
 //!   serve.rs       the node's loop over any Wire (the iceoryx2 node, the bench's peer)
 //!   inject.rs      Injector: link faults (drop, dup, reorder, hang, die) around any Wire
