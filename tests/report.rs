@@ -126,8 +126,11 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             lost_axis_error_end_deg: 0.0,
         },
         realtime: None,
+        target: None,
         environment: None,
         contacts: None,
+        events_reported: 0,
+        events_lost: 0,
     }
 }
 
