@@ -126,6 +126,7 @@ fn summary(scenario: &str, fractured: Option<u8>, rms: f64) -> Summary {
             lost_axis_error_end_deg: 0.0,
         },
         realtime: None,
+        target: None,
         environment: None,
         contacts: None,
         mode_history: Vec::new(),

@@ -543,6 +543,7 @@ impl<'a> Loop<'a> {
             error,
             faults,
             realtime: fsw.realtime_summary(),
+            target: fsw.target_summary(),
             environment: scn.environment.as_ref().map(summary::EnvironmentRecord::of),
             contacts: self.contacts.finish(),
             mode_history: self.mode_history.iter().map(|(t, m)| ModeRecord { t_s: *t, mode: m.name().to_string() }).collect(),
