@@ -1,5 +1,5 @@
 //! The committed ground dictionary (`docs/dictionary.json`) is the current rendering of
-//! the code (`fsw_sim::fsw::dictionary`): a changed message, event or enumeration fails
+//! the code (`fsw_sim::link::dictionary`): a changed message, event or enumeration fails
 //! here until the file is regenerated with
 //! `cargo run --release -p fsw-sim -- dictionary --out docs/dictionary.json`
 //! (or `VIP_BLESS=1` on this test). It also checks that the file reads back as JSON with
@@ -10,7 +10,7 @@ use std::path::Path;
 #[test]
 fn committed_dictionary_is_fresh() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/dictionary.json");
-    let want = fsw_sim::fsw::dictionary::json();
+    let want = fsw_sim::link::dictionary::json();
     if std::env::var("VIP_BLESS").as_deref() == Ok("1") {
         std::fs::write(&path, &want).unwrap();
     }

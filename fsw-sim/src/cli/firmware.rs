@@ -36,7 +36,7 @@ pub struct DictionaryArgs {
 
 /// `fsw-sim dictionary`: the messages, events and enumerations as JSON for ground tools.
 pub fn dictionary(a: &DictionaryArgs) -> anyhow::Result<()> {
-    let text = crate::fsw::dictionary::json();
+    let text = crate::link::dictionary::json();
     match &a.out {
         Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display())),
         None => std::io::stdout().write_all(text.as_bytes()).context("writing the dictionary"),

@@ -3,7 +3,6 @@
 
 pub mod cmg_fdi_params;
 pub mod controllers;
-pub mod dictionary;
 pub mod fault_params;
 pub mod fdi_params;
 pub mod fsw_params;

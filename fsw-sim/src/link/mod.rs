@@ -9,6 +9,7 @@
 //!   iceoryx/       the plant's IoxLink and the node process over iceoryx2 (`fsw-sim sil`)
 //!   messages.rs    frame, command and handshake as the vip-msgs wire types, the configuration hash
 //!   layout.rs      the messages' wire layout as data; the C header, Python mirrors, doc tables
+//!   dictionary.rs  the ground dictionary (commands, messages, events, enumerations) as JSON
 //!   wire.rs        Wire: a transport's one end (send one type, receive the other), Wait
 //!   socket.rs      SocketWire: a Wire over a Unix-domain stream socket
 //!   pil/           PilLink: the flight software on a Cortex-M4F under QEMU, over its UART
@@ -40,6 +41,7 @@
 
 pub mod bench;
 pub mod child;
+pub mod dictionary;
 pub mod host;
 pub mod iceoryx;
 pub mod in_process;
