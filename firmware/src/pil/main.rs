@@ -30,14 +30,18 @@ mod cycles;
 #[path = "../params.rs"]
 mod params;
 mod uart;
+// The no-panic proof covers this binary too (`firmware/no-panic`).
+#[cfg(feature = "panic-never")]
+#[path = "../panic_never.rs"]
+mod panic_never;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
 use cortex_m_semihosting::hprintln;
 use nalgebra::{Quaternion, UnitQuaternion};
-#[cfg(feature = "panic-halt")]
+#[cfg(all(feature = "panic-halt", not(feature = "panic-never")))]
 use panic_halt as _;
-#[cfg(not(feature = "panic-halt"))]
+#[cfg(not(any(feature = "panic-halt", feature = "panic-never")))]
 use panic_semihosting as _;
 use vip_fsw::consts::EVENT_LOG_CAPACITY;
 use vip_fsw::events::Event;
